@@ -92,15 +92,16 @@ ROW = 'id: "3", x: 0.10, height: 90, weight: 1.1, size: "8x8x11", human_duration
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
-        (ROW, ROW.replace("3.4", "-3.4"), "line 35: objects[2] (id '3').human_duration"),
+        (ROW, ROW.replace("3.4", "-3.4"), "line 40: objects[2] (id '3').human_duration"),
         (ROW, ROW.replace("weight: 1.1", "weight: heavy"), "objects[2] (id '3').weight"),
         (ROW + " robot_duration: 10.5", ROW, "objects[2] (id '3'): robot_duration is required"),
-        ("alpha: 0.8", "alpha: 1.8", "line 21: alpha: Input should be less than or equal to 1"),
+        ("alpha: 0.8", "alpha: 1.8", "line 22: alpha: Input should be less than or equal to 1"),
         ("  hand: right", "  hand: both", "worker.hand"),
         ("  hand: right", "  hand: right\n  colour: red", "worker.colour: unknown field"),
         ("x: 0.10, height: 90", "x: 1.90, height: 90", "objects[2] (id '3').x: 1.9 is beyond"),
         ('id: "4"', 'id: "3"', "duplicate id '3'"),
-        ("human: {distribution: lognormal", "human: {distribution: gamma", "simulation.human"),
+        ("human: {profile: nominal", "human: {profile: nominl", "simulation.human.profile"),
+        ("distribution: lognormal, cv: 0.25}", "distribution: gamma}", "simulation.human"),
         ("max_objects: 9}", "max_objects: 40}", "kits.random.max_objects: 40 is more than"),
         ("min_objects: 6", "min_objects: 12", "min_objects must not exceed max_objects"),
         (

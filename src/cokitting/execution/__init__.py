@@ -5,7 +5,13 @@ through a `Recorder` (`records`), and `metrics` computes the indices of section 
 the kits it executed.
 """
 
-from cokitting.execution.durations import Distribution, DurationModel, ceil_ms
+from cokitting.execution.durations import (
+    Distribution,
+    DurationModel,
+    Lognormal,
+    ceil_ms,
+    log_variance,
+)
 from cokitting.execution.events import (
     ChangeBox,
     Command,
@@ -71,6 +77,7 @@ __all__ = [
     "KitRecord",
     "KitStart",
     "KitStarted",
+    "Lognormal",
     "MemoryRecorder",
     "Mode",
     "PlanRecord",
@@ -92,6 +99,7 @@ __all__ = [
     "crosses",
     "default_planner",
     "kit_violations",
+    "log_variance",
     "replay",
     "run_violations",
 ]

@@ -1,10 +1,12 @@
-"""How long a pick really takes: the distribution around its nominal duration.
+"""How long a pick really takes: the distribution around its expected duration.
 
 The simulator draws durations from it, and the executor asks it for the expected remaining
 time of a pick under way (chapter 6's human completion-time estimate), so the live cell and
 the simulator share one model of the worker's variability. A lognormal keeps durations
-positive and right-skewed, as measured picking times are; its mean is the nominal duration
-and its spread is given as a coefficient of variation.
+positive and right-skewed, as measured activity times are; it is given by its mean and its
+spread (a coefficient of variation, or the variance of the log). `Lognormal` is the one
+distribution of a duration, whether around the station's nominal time (`DurationModel`) or
+learned from recorded picks (`cokitting.learning`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,66 @@ class Distribution(StrEnum):
 _TINY_SURVIVAL = 1e-12
 
 
+def log_variance(cv: float) -> float:
+    """The variance of ``log D`` of a lognormal whose coefficient of variation is ``cv``."""
+    return math.log1p(cv**2)
+
+
+@dataclass(frozen=True)
+class Lognormal:
+    """A duration: lognormal with this ``mean`` and ``log_var`` (the variance of ``log D``).
+
+    ``log_var = 0`` is a fixed duration (as is a mean of 0 or less).
+    """
+
+    mean: float
+    log_var: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mean) and math.isfinite(self.log_var) and self.log_var >= 0):
+            raise ValueError(f"a duration needs a finite mean and log variance >= 0, got {self}")
+
+    @classmethod
+    def with_cv(cls, mean: float, cv: float) -> Lognormal:
+        return cls(mean, log_variance(cv))
+
+    @property
+    def varies(self) -> bool:
+        return self.log_var > 0 and self.mean > 0
+
+    @property
+    def cv(self) -> float:
+        return math.sqrt(math.expm1(self.log_var))
+
+    def _log_parameters(self) -> tuple[float, float]:
+        """``(mu, sigma)`` of ``log D``."""
+        return math.log(self.mean) - self.log_var / 2, math.sqrt(self.log_var)
+
+    def sample(self, rng: np.random.Generator) -> float:
+        """One duration; a fixed one draws nothing from ``rng``."""
+        if not self.varies:
+            return self.mean
+        mu, sigma = self._log_parameters()
+        return float(rng.lognormal(mu, sigma))
+
+    def expected_remaining(self, elapsed: float) -> float:
+        """``E[D - e | D > e]``: the time a task that has run ``e`` seconds still needs."""
+        elapsed = max(elapsed, 0.0)
+        if not self.varies:
+            return max(self.mean - elapsed, 0.0)
+        if elapsed == 0:
+            return self.mean
+        mu, sigma = self._log_parameters()
+        z = (math.log(elapsed) - mu) / sigma
+        survival = 0.5 * math.erfc(z / math.sqrt(2))
+        if survival > _TINY_SURVIVAL:
+            # E[D 1{D > e}] = exp(mu + sigma^2 / 2) * P(Z > z - sigma) for Z standard normal.
+            tail_mean = self.mean * 0.5 * math.erfc((z - sigma) / math.sqrt(2))
+            return max(tail_mean / survival - elapsed, 0.0)
+        # Far in the tail the mean excess of a lognormal tends to sigma^2 e / (log e - mu).
+        return sigma * elapsed / z
+
+
 @dataclass(frozen=True)
 class DurationModel:
     """Actual durations around a nominal one: fixed, or lognormal with mean = nominal."""
@@ -40,34 +102,17 @@ class DurationModel:
     def varies(self) -> bool:
         return self.distribution == Distribution.LOGNORMAL and self.cv > 0
 
-    def _log_parameters(self, nominal: float) -> tuple[float, float]:
-        """``(mu, sigma)`` of ``log D`` such that ``E[D] = nominal`` and ``sd/mean = cv``."""
-        sigma2 = math.log1p(self.cv**2)
-        return math.log(nominal) - sigma2 / 2, math.sqrt(sigma2)
+    def around(self, mean: float) -> Lognormal:
+        """The distribution of a task whose expected duration is ``mean``."""
+        return Lognormal.with_cv(mean, self.cv) if self.varies else Lognormal(mean)
 
     def sample(self, rng: np.random.Generator, nominal: float) -> float:
         """One actual duration of a task whose nominal duration is ``nominal``."""
-        if not self.varies or nominal <= 0:
-            return nominal
-        mu, sigma = self._log_parameters(nominal)
-        return float(rng.lognormal(mu, sigma))
+        return self.around(nominal).sample(rng)
 
     def expected_remaining(self, nominal: float, elapsed: float) -> float:
         """``E[D - e | D > e]``: the time a task that has run ``e`` seconds still needs."""
-        elapsed = max(elapsed, 0.0)
-        if not self.varies or nominal <= 0:
-            return max(nominal - elapsed, 0.0)
-        if elapsed == 0:
-            return nominal
-        mu, sigma = self._log_parameters(nominal)
-        z = (math.log(elapsed) - mu) / sigma
-        survival = 0.5 * math.erfc(z / math.sqrt(2))
-        if survival > _TINY_SURVIVAL:
-            # E[D 1{D > e}] = exp(mu + sigma^2 / 2) * P(Z > z - sigma) for Z standard normal.
-            tail_mean = nominal * 0.5 * math.erfc((z - sigma) / math.sqrt(2))
-            return max(tail_mean / survival - elapsed, 0.0)
-        # Far in the tail the mean excess of a lognormal tends to sigma^2 e / (log e - mu).
-        return sigma * elapsed / z
+        return self.around(nominal).expected_remaining(elapsed)
 
 
 def ceil_ms(seconds: float) -> float:

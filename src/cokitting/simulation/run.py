@@ -55,12 +55,14 @@ def simulate(
     return SimulationResult(settings.mode, tuple(memory.records), end)
 
 
-def cell_for(station: Station, seed: int) -> SimulatedCell:
-    """The station's simulated worker and robot, seeded."""
+def cell_for(station: Station, seed: int, strain: StrainFunction | None = None) -> SimulatedCell:
+    """The station's simulated worker and robot, seeded (``strain``: as for the kits)."""
     spread = station.simulation
     return SimulatedCell(
-        human=SimulatedHuman(spread.human.model(), spread.box_change.model(), seed),
-        robot=SimulatedRobot(spread.robot.model(), seed),
+        human=SimulatedHuman(
+            spread.human, spread.box_change.model(), seed, station.strains(strain)
+        ),
+        robot=SimulatedRobot(spread.robot, seed),
     )
 
 
@@ -91,7 +93,7 @@ class StationRun:
         return cls(
             kits=tuple(station.kits_for(list(orders), strain)),
             settings=station.settings(mode, human_remaining),
-            cell=cell_for(station, seed),
+            cell=cell_for(station, seed, strain),
             planner=planner_for(station),
         )
 

@@ -46,6 +46,7 @@ def drive(executor: Executor, cell: SimulatedCell, start: float = 0.0) -> float:
         heapq.heappush(queue, (event.time, _PRIORITY[type(event)], next(order), event))
 
     push(KitStarted(start))
+    human = cell.human.start_shift(start)
     end = start
     while queue:
         _, _, _, event = heapq.heappop(queue)
@@ -53,11 +54,11 @@ def drive(executor: Executor, cell: SimulatedCell, start: float = 0.0) -> float:
             t = command.time
             match command:
                 case ChangeBox():
-                    duration = cell.human.box_change_duration(command.kit, command.nominal_duration)
+                    duration = human.box_change_duration(command.kit, command.nominal_duration)
                     push(HumanDone(t + duration))
                 case StartPick(agent=Agent.HUMAN):
-                    duration = cell.human.pick_duration(
-                        command.kit, command.object, command.nominal_duration
+                    duration = human.pick_duration(
+                        command.kit, command.object, command.nominal_duration, t
                     )
                     push(HumanDone(t + duration))
                 case StartPick():

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from cokitting.ergonomics import ergonomic_function
 from cokitting.execution import Distribution, DurationModel, HumanRemaining, Kit, Mode, Settings
 from cokitting.model import KitObject, ObjectId
+from cokitting.station.profiles import HumanProfile, RobotProfile
 
 #: ``strain(worker_height_cm, object_height_cm, load_kg)``: the REBA score of one pick.
 StrainFunction = Callable[[float, float, float], float]
@@ -90,10 +91,11 @@ class Rack(BaseModel):
 
 
 class Worker(BaseModel):
-    """The worker the strains are computed for."""
+    """The worker the strains are computed for, and whose recorded picks are theirs."""
 
     model_config = _FROZEN
 
+    id: str = Field(default="worker", min_length=1, max_length=64, pattern=r"^\S(.*\S)?$")
     height: float = Field(ge=100, le=250)  # cm
     hand: Literal["left", "right"] = "right"
     ergonomic_model: str = "thesis"  # a name of cokitting.ergonomics, or a function file
@@ -149,9 +151,9 @@ class SimulationConfig(BaseModel):
 
     model_config = _FROZEN
 
-    human: Duration = Duration(distribution=Distribution.LOGNORMAL, cv=0.25)
+    human: HumanProfile = HumanProfile(profile="nominal")
     box_change: Duration = Duration(distribution=Distribution.LOGNORMAL, cv=0.15)
-    robot: Duration = Duration(distribution=Distribution.FIXED)
+    robot: RobotProfile = RobotProfile(profile="nominal")
     human_remaining: HumanRemaining = HumanRemaining.ZERO
     solver: Literal["cpsat", "milp"] = "cpsat"
     time_limit: float = Field(default=10.0, gt=0)
@@ -296,5 +298,5 @@ class Station(BaseModel):
             box_change_time=self.box_change_time,
             robot_home_x=self.rack.length,
             human_remaining=human_remaining or self.simulation.human_remaining,
-            human_durations=self.simulation.human.model(),
+            human_durations=self.simulation.human.noise(),
         )

@@ -14,6 +14,7 @@ description: >-
 rack:
   length: 1.6           # m, from the box end (x = 0, the worker's side) to the robot's end
 worker:
+  id: worker            # whose recorded picks these are (runs record it)
   height: 180           # cm
   hand: right
   ergonomic_model: thesis  # Fig. 3.6, interpolated to the worker's height
@@ -22,9 +23,13 @@ alpha: 0.8
 kits:
   random: {count: 20, min_objects: 6, max_objects: 9}   # as in section 5.3
 simulation:
-  human: {distribution: lognormal, cv: 0.25}        # pick durations around human_duration
+  # The simulated worker: a profile (nominal, typical, novice, tiring), any field overridden:
+  # cv (per-pick noise), bias_cv (per-object factor), duration_factor, strain_slowdown (per
+  # REBA point), warmup {first_kit, learning_rate}, fatigue {per_hour, per_1000_strain},
+  # delays {probability, mean, cv}. nominal: unbiased around human_duration, cv 0.25.
+  human: {profile: nominal, distribution: lognormal, cv: 0.25}
   box_change: {distribution: lognormal, cv: 0.15}
-  robot: {distribution: fixed}
+  robot: {profile: nominal, distribution: fixed}      # or typical: D^r off by a factor per object
   human_remaining: zero                             # the thesis's assumption; or expected
   solver: cpsat
   time_limit: 10.0
