@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cokitting.execution import Distribution, DurationModel, ceil_ms
+from cokitting.execution import Distribution, DurationModel, Lognormal, ceil_ms
 
 
 def test_fixed_durations_are_the_nominal_and_count_down() -> None:
@@ -54,3 +54,23 @@ def test_ceil_ms_rounds_up_without_float_noise() -> None:
     assert ceil_ms(4.5000001) == 4.501
     assert ceil_ms(0.1 + 0.2) == 0.3
     assert ceil_ms(0.0) == 0.0
+
+
+def test_the_nominal_model_is_a_lognormal_around_the_nominal() -> None:
+    model = DurationModel(Distribution.LOGNORMAL, cv=0.3)
+    around = model.around(5.0)
+    assert around == Lognormal.with_cv(5.0, 0.3)
+    assert around.cv == pytest.approx(0.3)
+    assert model.expected_remaining(5.0, 4.0) == around.expected_remaining(4.0)
+    assert DurationModel(Distribution.FIXED, 0.3).around(5.0) == Lognormal(5.0)
+
+
+def test_a_fixed_lognormal_draws_nothing_and_a_bad_one_is_refused() -> None:
+    rng = np.random.default_rng(1)
+    state = rng.bit_generator.state
+    assert Lognormal(4.0).sample(rng) == 4.0
+    assert rng.bit_generator.state == state
+    with pytest.raises(ValueError, match="log variance"):
+        Lognormal(4.0, -0.1)
+    with pytest.raises(ValueError, match="finite"):
+        Lognormal(float("nan"), 0.1)

@@ -6,12 +6,19 @@ The model, per agent: the log of each pick's ratio to its nominal duration is
 
 so that ``exp(theta + delta_i + beta h)`` is the object's mean ratio ``h`` hours into the
 shift. ``theta`` is the agent's overall speed (prior N(0, log(1 + speed_cv^2))); ``delta_i``
-how one object departs from it (prior N(0, log(1 + bias_cv^2))), so that an object with few
-picks is shrunk toward the agent's speed and an object never picked gets the speed alone;
-``beta`` an optional drift per hour of the shift (prior N(0, drift_sd^2)); ``sigma^2`` the
-per-pick spread, pooled over the objects (prior: ``noise_cv`` worth ``noise_weight`` picks).
-With no picks the mean ratio is 1 and the spread ``noise_cv``: nominal. The estimates are
-the posterior means given the pooled spread and drift (empirical Bayes).
+how one object departs from it (prior N(0, tau^2)), so that an object with few picks is
+shrunk toward the agent's speed and an object never picked gets the speed alone. ``tau^2``
+is estimated from how far the objects' means spread beyond their noise (DerSimonian and
+Laird's estimate, with the prior ``log(1 + bias_cv^2)`` worth `BIAS_WEIGHT` objects), so a
+worker whose objects are alike is shrunk hard. ``beta`` is a drift per hour of the shift
+(prior N(0, drift_sd^2); it can be turned off), ``sigma^2`` the per-pick spread, pooled
+over the objects (prior: ``noise_cv`` worth ``noise_weight`` picks). With no picks the mean
+ratio is 1 and the spread ``noise_cv``: nominal. The estimates are posterior means given
+the pooled spread, drift and ``tau^2`` (empirical Bayes).
+
+The drift is on by default because it earns its keep: on the simulated `tiring` worker it
+halves the error of the learned durations after 100 kits (11 % to 6 %), and where there is no
+drift it costs under a point (`benchmarks/worker.py` measures both).
 
 It learns from sufficient statistics (each object's count, means and centred sums of log
 ratio and hours), merged by one rule (Chan's parallel update; with one pick it is Welford's)
@@ -42,6 +49,10 @@ HOUR = 3600.0
 #: Planning durations go to the plans on this grid (s): the grid of the station's nominal
 #: durations, so that learned durations do not make the solver's time grid finer.
 PLANNING_STEP = 0.1
+#: The prior spread of the objects around the speed (``bias_cv``) counts as this many objects.
+BIAS_WEIGHT = 4.0
+#: The least spread of the objects (log variance; a 1 % cv): never all objects alike.
+MIN_BIAS_VAR = 1e-4
 
 
 @dataclass(frozen=True)
@@ -52,7 +63,7 @@ class Prior:
     bias_cv: float = 0.2  # how far one object's mean may sit from the agent's speed
     speed_cv: float = 0.3  # how far the agent's overall speed may sit from nominal
     noise_weight: float = 10.0  # the prior spread counts as this many picks
-    drift: bool = False  # fit a drift per hour of the shift
+    drift: bool = True  # fit a drift per hour of the shift
     drift_sd: float = 0.1  # prior sd of the drift, in log ratio per hour
     outlier_ratio: float = 10.0
 
@@ -117,12 +128,14 @@ class _Batch(NamedTuple):
 
 @dataclass(frozen=True)
 class _Pooled:
-    """The agent-wide estimates: speed (log) and its variance, drift, per-pick log variance."""
+    """The agent-wide estimates (logs): speed and its variance, drift, per-pick variance,
+    the objects' spread around the speed."""
 
     theta: float
     theta_var: float
     beta: float
     log_var: float
+    bias_var: float
 
 
 @dataclass(frozen=True)
@@ -292,22 +305,48 @@ class AgentDurations:
             if c_hh > 0:
                 beta = c_hr / (c_hh + log_var / p.drift_sd**2)
                 log_var = (prior_sum + max(c_rr - 2 * beta * c_hr + beta**2 * c_hh, 0.0)) / dof
-        precision, weighted = 1 / log_variance(p.speed_cv), 0.0
-        for s in seen:
-            weight = 1 / (self._bias_var + log_var / s.n)
+        own = [(s.n, s.mean_r - beta * s.mean_h + log_var / 2) for s in seen]
+        bias_var = self._objects_spread(own, log_var)
+        theta, theta_var = self._speed(own, bias_var, log_var)
+        return _Pooled(theta, theta_var, beta, log_var, bias_var)
+
+    def _objects_spread(self, own: list[tuple[int, float]], log_var: float) -> float:
+        """``tau^2``, how far the objects' log mean ratios spread beyond their own noise:
+        DerSimonian and Laird's estimate (each object weighted by its picks, so that an
+        object picked once weighs little), with the prior worth `BIAS_WEIGHT` objects."""
+        prior = self._bias_var
+        if len(own) < 2:
+            return prior
+        weights = [n / log_var for n, _ in own]
+        total = sum(weights)
+        centre = sum(w * y for w, (_, y) in zip(weights, own, strict=True)) / total
+        q = sum(w * (y - centre) ** 2 for w, (_, y) in zip(weights, own, strict=True))
+        scale = total - sum(w * w for w in weights) / total
+        estimate = max(q - (len(own) - 1), 0.0) / scale
+        dof = len(own) - 1
+        return max((BIAS_WEIGHT * prior + dof * estimate) / (BIAS_WEIGHT + dof), MIN_BIAS_VAR)
+
+    def _speed(
+        self, own: list[tuple[int, float]], bias_var: float, log_var: float
+    ) -> tuple[float, float]:
+        """The posterior mean and variance of the speed (log) given each object's picks
+        ``(count, log mean ratio)``: a precision-weighted mean of the objects' means."""
+        precision, weighted = 1 / log_variance(self.prior.speed_cv), 0.0
+        for n, y in own:
+            weight = 1 / (bias_var + log_var / n)
             precision += weight
-            weighted += weight * (s.mean_r - beta * s.mean_h + log_var / 2)
-        return _Pooled(weighted / precision, 1 / precision, beta, log_var)
+            weighted += weight * y
+        return weighted / precision, 1 / precision
 
     def _shrunk(self, stats: _ObjectStats | None, pooled: _Pooled) -> tuple[float, float]:
         """The object's log mean ratio at hour 0, shrunk toward the speed, and its variance."""
         if stats is None or stats.n == 0:
-            return pooled.theta, self._bias_var + pooled.theta_var
+            return pooled.theta, pooled.bias_var + pooled.theta_var
         own = stats.mean_r - pooled.beta * stats.mean_h + pooled.log_var / 2
         data_precision = stats.n / pooled.log_var
-        weight = data_precision / (data_precision + 1 / self._bias_var)
+        weight = data_precision / (data_precision + 1 / pooled.bias_var)
         mean = pooled.theta + weight * (own - pooled.theta)
-        variance = 1 / (data_precision + 1 / self._bias_var) + (1 - weight) ** 2 * pooled.theta_var
+        variance = 1 / (data_precision + 1 / pooled.bias_var) + (1 - weight) ** 2 * pooled.theta_var
         return mean, variance
 
     def distribution(self, object_id: str, nominal: float, hours: float = 0.0) -> Lognormal:

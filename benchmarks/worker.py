@@ -1,0 +1,204 @@
+"""Learned durations: how fast the model fits and updates, and how fast it learns a worker.
+
+* Fitting from 10 000 recorded picks (target <= 50 ms), from the executor's records and from
+  columns (what a store query returns), and the cost of one update (a pick, then the
+  durations of a kit's objects for the next plan).
+* Convergence: shifts of the simulated worker alone (every object of every kit picked by
+  the worker, so every object is seen as often as it is ordered), the model fed each pick
+  as it ends, starting empty; at each kit's start, the mean absolute relative error of the
+  planning durations of its objects against the simulated worker's true means then (target
+  <= 10 % within 30 kits on `typical`). With and without the drift term, on every profile.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cokitting.execution import (
+    EventRecord,
+    ExecutedPick,
+    KitRecord,
+    KitStart,
+    Mode,
+    PlanRecord,
+)
+from cokitting.learning import HOUR, LearnedDurations, Prior, fit
+from cokitting.model import Agent
+from cokitting.simulation.agents import SimulatedHuman, WorkState
+from cokitting.simulation.run import StationRun
+from cokitting.station import Station, default_station
+from cokitting.station.profiles import HUMAN_PROFILES, HumanProfile
+
+FIT_PICKS = 10_000
+FIT_TARGET_MS = 50.0
+KITS = 100
+SEEDS = 10
+CONVERGENCE_KIT = 30
+ERROR_TARGET = 0.10
+
+
+def with_worker(station: Station, profile: HumanProfile) -> Station:
+    simulation = station.simulation.model_copy(update={"human": profile})
+    return station.model_copy(update={"simulation": simulation})
+
+
+def recorded_picks(station: Station, count: int, seed: int) -> list[ExecutedPick]:
+    """``count`` picks of the `typical` worker and the robot (one in three), back to back."""
+    worker = SimulatedHuman(
+        HumanProfile(profile="typical"),
+        station.simulation.box_change.model(),
+        seed,
+        station.strains(),
+    )
+    shift = worker.start_shift()
+    objects = station.kit_objects()
+    rng = np.random.default_rng(seed)
+    ids = list(objects)
+    picks, clock = [], 0.0
+    for k in range(count):
+        obj = objects[ids[int(rng.integers(len(ids)))]]
+        robot = obj.robot_can_pick and k % 3 == 0
+        if robot:
+            assert obj.robot_duration is not None
+            nominal, duration = obj.robot_duration, obj.robot_duration * 1.05
+        else:
+            nominal = obj.human_duration
+            duration = shift.pick_duration(k // 8, obj.id, nominal, clock)
+        agent = Agent.ROBOT if robot else Agent.HUMAN
+        picks.append(
+            ExecutedPick(k // 8, obj.id, agent, clock, clock + duration, obj.x, obj.strain, nominal)
+        )
+        clock += duration
+    return picks
+
+
+def best_ms(run: Callable[[], object], repeat: int = 7) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return min(times) * 1000
+
+
+def fitting(station: Station) -> None:
+    picks = recorded_picks(station, FIT_PICKS, 1)
+    from_records = best_ms(lambda: fit(picks))
+    humans = [p for p in picks if p.agent == Agent.HUMAN]
+    columns = (
+        [p.object for p in humans],
+        np.array([p.end - p.start for p in humans]),
+        np.array([p.nominal_duration for p in humans]),
+        np.array([p.start / HOUR for p in humans]),
+    )
+    from_columns = best_ms(lambda: LearnedDurations().human.observe_columns(*columns))
+
+    def feed_one_by_one() -> None:
+        model = LearnedDurations()
+        for pick in picks:
+            model.observe(pick)
+
+    one_by_one = best_ms(feed_one_by_one, repeat=3)
+    verdict = "meets" if from_records <= FIT_TARGET_MS else "misses"
+    print(f"fit from {FIT_PICKS} recorded picks ({len(humans)} the worker's):")
+    print(f"  from the executor's records {from_records:.1f} ms", end=" ")
+    print(f"({verdict} the {FIT_TARGET_MS:g} ms target)")
+    print(f"  from columns {from_columns:.1f} ms (the worker's picks only)")
+    print(f"  one by one {one_by_one:.1f} ms")
+    model = fit(picks)
+    kit = [o for o in station.kit_objects().values()][:9]
+    updates = []
+    for k in range(2000):
+        pick = picks[k % len(picks)]
+        start = time.perf_counter()
+        model.observe(pick)
+        for obj in kit:
+            model.planning_duration(Agent.HUMAN, obj.id, obj.human_duration, pick.end)
+            model.distribution(Agent.HUMAN, obj.id, obj.human_duration, pick.end)
+        updates.append(time.perf_counter() - start)
+    print(
+        f"  one update (a pick, then the planning durations and distributions of 9 objects):"
+        f" median {statistics.median(updates) * 1e6:.0f} µs, p95"
+        f" {np.percentile(updates, 95) * 1e6:.0f} µs"
+    )
+
+
+@dataclass
+class Convergence:
+    """A recorder that feeds the model each pick and, at each kit's start, measures the
+    planning durations of its objects against the simulated worker's true means."""
+
+    worker: SimulatedHuman
+    nominal: dict[str, float]
+    model: LearnedDurations
+    errors: list[float] = field(default_factory=list)
+    strain: float = 0.0
+
+    def kit_started(self, kit: KitStart) -> None:
+        state = WorkState(kit.kit + 1, kit.time / HOUR, self.strain)
+        errors = []
+        for obj in kit.objects:
+            true = self.worker.mean_pick_duration(obj, self.nominal[obj], state)
+            planned = self.model.planning_duration(Agent.HUMAN, obj, self.nominal[obj], kit.time)
+            errors.append(abs(planned / true - 1))
+        self.errors.append(float(np.mean(errors)))
+
+    def pick_done(self, pick: ExecutedPick) -> None:
+        self.model.observe(pick)
+        if pick.agent == Agent.HUMAN:
+            self.strain += self.worker.strain_of(pick.object)
+
+    def plan_made(self, plan: PlanRecord) -> None: ...
+
+    def event(self, event: EventRecord) -> None: ...
+
+    def kit_done(self, kit: KitRecord) -> None: ...
+
+
+def convergence(station: Station, profile: str, drift: bool) -> np.ndarray:
+    """Kit by kit, the error over ``SEEDS`` shifts of ``KITS`` kits (rows: seeds)."""
+    worker_station = with_worker(station, HumanProfile(profile=profile))
+    nominal = {o.id: o.human_duration for o in station.objects}
+    rows = []
+    for seed in range(SEEDS):
+        orders = station.orders(KITS, seed=seed)
+        run = StationRun.of(worker_station, Mode.HUMAN, orders=orders, seed=seed)
+        prior = Prior(noise_cv=worker_station.simulation.human.cv, drift=drift)
+        recorder = Convergence(run.cell.human, nominal, LearnedDurations(prior))
+        run.run(recorder)
+        rows.append(recorder.errors)
+    return np.array(rows)
+
+
+def learning(station: Station) -> None:
+    print(f"\nconvergence, the worker alone, {SEEDS} shifts of {KITS} kits per profile;")
+    print("mean absolute relative error of D^h against the true means of each kit's objects:")
+    header = "  profile   drift  kit 1   kit 10  kit 30  kit 100  first kit <= 10 %"
+    print(header)
+    for profile in HUMAN_PROFILES:
+        for drift in (False, True):
+            errors = convergence(station, profile, drift).mean(axis=0)
+            below = np.flatnonzero(errors <= ERROR_TARGET)
+            first = f"{below[0] + 1}" if below.size else "never"
+            late = errors[CONVERGENCE_KIT - 1 :]
+            first += "" if (late <= ERROR_TARGET).all() else " (not every kit after)"
+            cells = "  ".join(f"{100 * errors[k - 1]:5.1f} %" for k in (1, 10, 30, KITS))
+            print(f"  {profile:9} {'on ' if drift else 'off'}    {cells}  {first}")
+
+
+def main() -> None:
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    station = default_station()
+    fitting(station)
+    learning(station)
+    print(f"load average {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
