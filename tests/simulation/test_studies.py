@@ -11,6 +11,7 @@ from cokitting.model import Agent, Instance, Schedule
 from cokitting.simulation.alpha_study import alpha_study
 from cokitting.simulation.experiment import VARIANTS, cycle_orders, experiment
 from cokitting.station import Duration, default_station
+from cokitting.station.profiles import HumanProfile
 from cokitting.store import RunStatus, RunStore
 
 
@@ -141,7 +142,7 @@ def test_with_no_variability_offline_kits_take_what_their_first_plans_said() -> 
     exact = station.model_copy(
         update={
             "simulation": station.simulation.model_copy(
-                update={"human": fixed, "box_change": fixed}
+                update={"human": HumanProfile(distribution=Distribution.FIXED), "box_change": fixed}
             )
         }
     )
