@@ -6,6 +6,7 @@ the distribution of its duration for the expected remaining time. It imports onl
 model's and the executor's types: no store, no I/O.
 """
 
+from cokitting.learning.document import DocumentError, WorkerDocument, document, read_document
 from cokitting.learning.durations import (
     HOUR,
     PLANNING_STEP,
@@ -22,8 +23,12 @@ __all__ = [
     "PLANNING_STEP",
     "ROBOT_PRIOR",
     "AgentDurations",
+    "DocumentError",
     "LearnedDurations",
     "ObjectEstimate",
     "Prior",
+    "WorkerDocument",
+    "document",
     "fit",
+    "read_document",
 ]

@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
-from typing import NamedTuple
+from dataclasses import asdict, dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -273,6 +273,48 @@ class AgentDurations:
             o: math.exp(self._shrunk(s, pooled)[0]) for o, s in self._objects.items() if s.n
         }
         self._checkpoint = next_checkpoint(self._kept)
+
+    # ---- state -------------------------------------------------------------------------
+
+    def state(self) -> dict[str, Any]:
+        """Everything the model has learned, as plain data (`learning.document`)."""
+        return {
+            "prior": asdict(self.prior),
+            "objects": {
+                o: {
+                    "picks": s.n,
+                    "excluded": s.excluded,
+                    "mean_log_ratio": s.mean_r,
+                    "mean_hours": s.mean_h,
+                    "log_ratio_sum_squares": s.c_rr,
+                    "hours_sum_squares": s.c_hh,
+                    "cross_sum": s.c_hr,
+                }
+                for o, s in self._objects.items()
+            },
+            "reference": {
+                "speed": self._reference_speed,
+                "drift": self._reference_beta,
+                "ratios": dict(self._reference_ratios),
+                "next_checkpoint": self._checkpoint,
+            },
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Take up a state `state` gave (under the same prior)."""
+        self._objects = {}
+        for o, data in state["objects"].items():
+            stats = self._objects[o] = _ObjectStats()
+            stats.n, stats.excluded = data["picks"], data["excluded"]
+            stats.mean_r, stats.mean_h = data["mean_log_ratio"], data["mean_hours"]
+            stats.c_rr, stats.c_hh = data["log_ratio_sum_squares"], data["hours_sum_squares"]
+            stats.c_hr = data["cross_sum"]
+        self._kept = sum(s.n for s in self._objects.values())
+        reference = state["reference"]
+        self._reference_speed, self._reference_beta = reference["speed"], reference["drift"]
+        self._reference_ratios = dict(reference["ratios"])
+        self._checkpoint = reference["next_checkpoint"]
+        self._pooled = None
 
     # ---- estimating --------------------------------------------------------------------
 
