@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from cokitting.execution import Distribution, DurationModel, Lognormal, ceil_ms
+from cokitting.execution.durations import NominalDurations
+from cokitting.model import Agent
 
 
 def test_fixed_durations_are_the_nominal_and_count_down() -> None:
@@ -74,3 +76,10 @@ def test_a_fixed_lognormal_draws_nothing_and_a_bad_one_is_refused() -> None:
         Lognormal(4.0, -0.1)
     with pytest.raises(ValueError, match="finite"):
         Lognormal(float("nan"), 0.1)
+
+
+def test_nominal_estimates_plan_with_the_station_and_vary_by_its_model() -> None:
+    estimates = NominalDurations(DurationModel(Distribution.LOGNORMAL, 0.3))
+    assert estimates.planning_duration(Agent.HUMAN, "3", 4.8, 100.0) == 4.8
+    assert estimates.distribution(Agent.HUMAN, "3", 4.8, 0.0) == Lognormal.with_cv(4.8, 0.3)
+    assert estimates.distribution(Agent.ROBOT, "3", 10.5, 0.0) == Lognormal(10.5)

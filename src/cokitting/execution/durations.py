@@ -12,10 +12,13 @@ learned from recorded picks (`cokitting.learning`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Protocol
 
 import numpy as np
+
+from cokitting.model import Agent
 
 
 class Distribution(StrEnum):
@@ -113,6 +116,36 @@ class DurationModel:
     def expected_remaining(self, nominal: float, elapsed: float) -> float:
         """``E[D - e | D > e]``: the time a task that has run ``e`` seconds still needs."""
         return self.around(nominal).expected_remaining(elapsed)
+
+
+class DurationEstimates(Protocol):
+    """What the executor assumes of a pick's duration: the duration its plans use, and the
+    distribution of the expected remaining time of a pick under way. ``nominal`` is the
+    station's duration of the pick, ``time`` when it starts on the run's clock."""
+
+    def planning_duration(
+        self, agent: Agent, object_id: str, nominal: float, time: float
+    ) -> float: ...
+
+    def distribution(
+        self, agent: Agent, object_id: str, nominal: float, time: float
+    ) -> Lognormal: ...
+
+
+@dataclass(frozen=True)
+class NominalDurations:
+    """The station's durations: plans use them as they are; the human's vary around them
+    by ``human`` (and the robot's by ``robot``)."""
+
+    human: DurationModel = field(default_factory=DurationModel)
+    robot: DurationModel = field(default_factory=lambda: DurationModel(Distribution.FIXED))
+
+    def planning_duration(self, agent: Agent, object_id: str, nominal: float, time: float) -> float:
+        return nominal
+
+    def distribution(self, agent: Agent, object_id: str, nominal: float, time: float) -> Lognormal:
+        model = self.human if agent == Agent.HUMAN else self.robot
+        return model.around(nominal)
 
 
 def ceil_ms(seconds: float) -> float:
