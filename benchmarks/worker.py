@@ -8,12 +8,15 @@
   as it ends, starting empty; at each kit's start, the mean absolute relative error of the
   planning durations of its objects against the simulated worker's true means then (target
   <= 10 % within 30 kits on `typical`). With and without the drift term, on every profile.
+* With ``--sweep``: online against offline on nominal plans as one field of the simulated
+  worker moves away from `nominal` (what a worker would have to be for the thesis's gap).
 """
 
 from __future__ import annotations
 
 import os
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -27,10 +30,13 @@ from cokitting.execution import (
     KitStart,
     Mode,
     PlanRecord,
+    change_percent,
 )
 from cokitting.learning import HOUR, LearnedDurations, Prior, fit
 from cokitting.model import Agent
 from cokitting.simulation.agents import SimulatedHuman, WorkState
+from cokitting.simulation.experiment import VARIANTS, experiment
+from cokitting.simulation.parallel import default_workers
 from cokitting.simulation.run import StationRun
 from cokitting.station import Station, default_station
 from cokitting.station.profiles import HUMAN_PROFILES, HumanProfile
@@ -192,11 +198,51 @@ def learning(station: Station) -> None:
             print(f"  {profile:9} {'on ' if drift else 'off'}    {cells}  {first}")
 
 
+#: One profile field at a time, from `nominal`: how far online gets ahead of offline.
+SWEEP: dict[str, tuple[dict[str, object], ...]] = {
+    "bias_cv": tuple({"bias_cv": v} for v in (0.2, 0.4, 0.6, 0.8)),
+    "duration_factor": tuple({"duration_factor": v} for v in (1.2, 1.5, 2.0, 3.0)),
+    "cv": tuple({"cv": v} for v in (0.5, 0.8, 1.2)),
+    "delays": tuple(
+        {"delays": {"probability": p, "mean": 15.0, "cv": 0.5}} for p in (0.05, 0.1, 0.2)
+    ),  # delays of 15 s on average, with these probabilities per pick
+}
+
+
+def sweep(station: Station, workers: int) -> None:
+    """Online against offline, both on nominal plans (the thesis's comparison), as one field
+    of the simulated worker moves away from `nominal` (3 cycles, 42 kits per variant)."""
+    variants = [v for v in VARIANTS if v.name in ("online", "offline")]
+    print("\nonline against offline on nominal plans, weighted medians (the thesis: Λ +19 %,")
+    print("Δ -17 %), 3 cycles of 42 kits:")
+    points: list[tuple[dict[str, object], str]] = [({}, "nominal")]
+    for field_name, changes in SWEEP.items():
+        for change in changes:
+            value = change[field_name]
+            shown = value["probability"] if isinstance(value, dict) else value
+            points.append((change, f"{field_name} {shown}"))
+    for change, label in points:
+        profile = HumanProfile.model_validate({"profile": "nominal", **change})
+        result = experiment(with_worker(station, profile), variants=variants, workers=workers)
+        online, offline = result.metrics("online"), result.metrics("offline")
+        medians = {
+            index: change_percent(online.spread(index).median, offline.spread(index).median)
+            for index in ("productivity", "cost")
+        }
+        overrun = result.overrun("offline")
+        print(
+            f"  {label:28} Λ median {medians['productivity']:+5.1f} %"
+            f"  Δ median {medians['cost']:+5.1f} %  offline kits vs their plans {overrun:+5.1f} %"
+        )
+
+
 def main() -> None:
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     station = default_station()
     fitting(station)
     learning(station)
+    if "--sweep" in sys.argv:
+        sweep(station, default_workers())
     print(f"load average {os.getloadavg()[0]:.2f}")
 
 
