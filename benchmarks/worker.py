@@ -23,15 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cokitting.execution import (
-    EventRecord,
-    ExecutedPick,
-    KitRecord,
-    KitStart,
-    Mode,
-    PlanRecord,
-    change_percent,
-)
+from cokitting.execution import ExecutedPick, KitStart, Mode, Record, change_percent
 from cokitting.learning import HOUR, LearnedDurations, Prior, fit
 from cokitting.model import Agent
 from cokitting.simulation.agents import SimulatedHuman, WorkState
@@ -146,6 +138,12 @@ class Convergence:
     errors: list[float] = field(default_factory=list)
     strain: float = 0.0
 
+    def record(self, entry: Record, /) -> None:
+        if isinstance(entry, KitStart):
+            self.kit_started(entry)
+        elif isinstance(entry, ExecutedPick):
+            self.pick_done(entry)
+
     def kit_started(self, kit: KitStart) -> None:
         state = WorkState(kit.kit + 1, kit.time / HOUR, self.strain)
         errors = []
@@ -159,12 +157,6 @@ class Convergence:
         self.model.observe(pick)
         if pick.agent == Agent.HUMAN:
             self.strain += self.worker.strain_of(pick.object)
-
-    def plan_made(self, plan: PlanRecord) -> None: ...
-
-    def event(self, event: EventRecord) -> None: ...
-
-    def kit_done(self, kit: KitRecord) -> None: ...
 
 
 def convergence(station: Station, profile: str, drift: bool) -> np.ndarray:

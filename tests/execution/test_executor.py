@@ -20,6 +20,7 @@ from cokitting.execution import (
     Kit,
     KitDone,
     KitStarted,
+    Lognormal,
     MemoryRecorder,
     Mode,
     RobotDone,
@@ -357,3 +358,52 @@ def test_inputs_are_recorded_as_fed_before_what_they_lead_to() -> None:
     ]
     fed = recorder.records.index(recorder.inputs[-1])
     assert isinstance(recorder.records[fed + 1], BoxChangeDoneNote)  # what followed it
+
+
+class Doubled:
+    """Estimates that plan every pick at twice its nominal duration, lognormal cv 0.5."""
+
+    def planning_duration(self, agent: Agent, object_id: str, nominal: float, time: float) -> float:
+        return 2 * nominal
+
+    def distribution(self, agent: Agent, object_id: str, nominal: float, time: float) -> Lognormal:
+        return Lognormal.with_cv(2 * nominal, 0.5)
+
+
+def test_plans_use_the_injected_durations_and_picks_keep_the_stations() -> None:
+    kit = Kit((obj("a", 0.2, 4.0), obj("r", 1.5, 4.0, 12.0)))
+    planner = Scripted([("r", R), ("a", H)])
+    recorder = MemoryRecorder()
+    executor = Executor([kit], settings(Mode.ONLINE), planner, recorder, durations=Doubled())
+    commands = executor.feed(KitStarted(0.0))
+    first, _ = planner.asked[0]
+    assert {o.id: (o.human_duration, o.robot_duration) for o in first.objects} == {
+        "a": (8.0, None),
+        "r": (8.0, 24.0),
+    }
+    assert StartPick(0.0, 0, R, "r", 1.5, 12.0) in commands  # the robot is told the station's
+    executor.feed(HumanDone(TB))  # the re-plan: the robot's pick under way is 24 s long now
+    replan, _ = planner.asked[1]
+    assert replan.robot_remaining == pytest.approx(24.0 - TB)
+    executor.feed(HumanDone(20.0))
+    executor.feed(RobotDone(25.0))
+    assert {p.object: p.nominal_duration for p in recorder.picks} == {"a": 4.0, "r": 12.0}
+
+
+def test_the_expected_remaining_time_comes_from_the_injected_distribution() -> None:
+    planner = Scripted([("h", H), ("r", R)])
+    recorder = MemoryRecorder()
+    executor = Executor(
+        [robot_blocked_kit()],
+        settings(Mode.ONLINE, HumanRemaining.EXPECTED),
+        planner,
+        recorder,
+        durations=Doubled(),
+    )
+    executor.feed(KitStarted(0.0))
+    executor.feed(HumanDone(TB))  # the human starts h (5 s nominal, 10 s as planned)
+    executor.feed(TimerFired(20.0))  # the plan's end of h: the human is late
+    replan = recorder.plans[-1]
+    assert replan.cause == Cause.ROBOT_BLOCKED
+    expected = Lognormal.with_cv(10.0, 0.5).expected_remaining(20.0 - TB)
+    assert replan.instance.human_remaining == pytest.approx(expected, abs=1e-3)

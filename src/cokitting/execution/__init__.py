@@ -7,8 +7,11 @@ the kits it executed.
 
 from cokitting.execution.durations import (
     Distribution,
+    DurationEstimates,
     DurationModel,
     Lognormal,
+    NominalDurations,
+    PlanDurations,
     ceil_ms,
     log_variance,
 )
@@ -73,6 +76,7 @@ __all__ = [
     "ChangeBox",
     "Command",
     "Distribution",
+    "DurationEstimates",
     "DurationModel",
     "Event",
     "EventKind",
@@ -97,7 +101,9 @@ __all__ = [
     "Lognormal",
     "MemoryRecorder",
     "Mode",
+    "NominalDurations",
     "PickDoneNote",
+    "PlanDurations",
     "PlanRecord",
     "Planner",
     "Record",

@@ -3,7 +3,10 @@
 It is fed timestamped events (`events.Event`) and answers with commands
 (`events.Command`); it never sleeps, reads a clock or does I/O, so the simulator's event
 loop and the live cell's wall-clock loop drive the same logic. It asks an injected planner
-for plans and reports everything it decides to an injected recorder.
+for plans and reports everything it decides to an injected recorder. What its plans assume
+of each pick's duration comes from injected `DurationEstimates`: the station's nominal
+durations, or durations learned from recorded picks (`cokitting.learning`), which then see
+the executor's records to learn from.
 
 Executing a plan: each agent follows its own sequence. Its next pick starts when the agent
 is idle and (a) every pick that the plan puts before it and that conflicts with it (same
@@ -24,7 +27,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-from cokitting.execution.durations import DurationModel, ceil_ms
+from cokitting.execution.durations import (
+    DurationEstimates,
+    DurationModel,
+    Lognormal,
+    NominalDurations,
+    ceil_ms,
+)
 from cokitting.execution.events import (
     ChangeBox,
     Command,
@@ -131,12 +140,14 @@ class Settings:
 
 @dataclass
 class _Task:
-    """What an agent is doing: a pick of ``object``, or (``object`` None) the box change."""
+    """What an agent is doing: a pick of ``object``, or (``object`` None) the box change;
+    ``expected`` is its duration as estimated when it started."""
 
     object: str | None
     start: float
     nominal: float
     x: float
+    expected: Lognormal
 
 
 @dataclass(frozen=True)
@@ -191,7 +202,10 @@ class Executor:
         settings: Settings,
         planner: Planner = default_planner,
         recorder: Recorder | None = None,
+        durations: DurationEstimates | None = None,
     ) -> None:
+        """``durations``: what the plans assume of each pick (by default the station's
+        nominal durations, varying by ``settings.human_durations``)."""
         if not kits:
             raise ValueError("a run needs at least one kit")
         if settings.box_change_time < 0:
@@ -200,6 +214,7 @@ class Executor:
         self.settings = settings
         self.planner = planner
         self.recorder: Recorder = recorder if recorder is not None else MemoryRecorder()
+        self.durations: DurationEstimates = durations or NominalDurations(settings.human_durations)
         self._now = float("-inf")
         self._kit = -1
         self._active = False
@@ -298,12 +313,15 @@ class Executor:
         self._objects = {o.id: o for o in kit.objects}
         self._pending = set(kit.ids)
         tb = self.settings.box_change_time
-        self._human = _Task(None, t, tb, BOX_X)
+        self._human = _Task(None, t, tb, BOX_X, self.settings.human_durations.around(tb))
         self._human_x = BOX_X
         self.recorder.record(KitStart(self._kit, kit.ids, t))
         self.recorder.record(KitStartedNote(t, self._kit, kit.ids))
         instance = Instance(
-            objects=kit.objects, alpha=self.settings.alpha, box_change_time=tb, first=True
+            objects=self._planned(kit.objects, t),
+            alpha=self.settings.alpha,
+            box_change_time=tb,
+            first=True,
         )
         self._make_plan(t, Cause.KIT_START, instance, hint=None, human_task_end=t + tb)
         return [ChangeBox(t, self._kit, tb), *self._advance(t)]
@@ -383,7 +401,8 @@ class Executor:
                 continue
             obj = self._objects[pick.object]
             nominal = self._nominal(agent, obj)
-            task = _Task(obj.id, t, nominal, obj.x)
+            expected = self.durations.distribution(agent, obj.id, nominal, t)
+            task = _Task(obj.id, t, nominal, obj.x, expected)
             self._pending.discard(obj.id)
             if agent == Agent.HUMAN:
                 self._human, self._human_x = task, obj.x
@@ -480,10 +499,12 @@ class Executor:
     def _replan(self, t: float, cause: Cause) -> None:
         """Plan the objects not yet started, from the agents' current state (F = 0)."""
         kit = self.kits[self._kit]
-        objects = tuple(o for o in kit.objects if o.id in self._pending)
+        objects = self._planned(tuple(o for o in kit.objects if o.id in self._pending), t)
         t_rem_h = self._human_remaining(t)
         robot = self._robot
-        t_rem_r = 0.0 if robot is None else ceil_ms(max(robot.start + robot.nominal - t, 0.0))
+        t_rem_r = 0.0
+        if robot is not None:
+            t_rem_r = ceil_ms(max(robot.start + robot.expected.mean - t, 0.0))
         # X_ris^r: the flange's reported position, but never right of the object of the pick
         # under way: a flange on its way out will still reach it, and the interlock keeps
         # the human clear of it until the pick ends.
@@ -505,8 +526,20 @@ class Executor:
         task = self._human
         if task is None or self.settings.human_remaining == HumanRemaining.ZERO:
             return 0.0
-        model = self.settings.human_durations
-        return ceil_ms(model.expected_remaining(task.nominal, t - task.start))
+        return ceil_ms(task.expected.expected_remaining(t - task.start))
+
+    def _planned(self, objects: Sequence[KitObject], t: float) -> tuple[KitObject, ...]:
+        """The objects as a plan made at ``t`` sees them: with the durations it assumes."""
+        planned = []
+        for obj in objects:
+            human = self.durations.planning_duration(Agent.HUMAN, obj.id, obj.human_duration, t)
+            robot = obj.robot_duration
+            if robot is not None:
+                robot = self.durations.planning_duration(Agent.ROBOT, obj.id, robot, t)
+            same = (human, robot) == (obj.human_duration, obj.robot_duration)
+            update = {"human_duration": human, "robot_duration": robot}
+            planned.append(obj if same else obj.model_copy(update=update))
+        return tuple(planned)
 
     def _hint(self, t: float) -> Schedule | None:
         """The plan being followed, restricted to the objects not started, as of ``t``."""

@@ -447,17 +447,43 @@ class LearnedDurations:
             pick.object, pick.end - pick.start, pick.nominal_duration, pick.start / HOUR
         )
 
+    def record(self, entry: object, /) -> None:
+        """As a `Recorder` beside the run's others: learn from each pick as it ends."""
+        if isinstance(entry, ExecutedPick):
+            self.observe(entry)
+
     def observe_all(self, picks: Iterable[ExecutedPick]) -> None:
         """Learn from recorded picks, in their order, as `observe` would one by one."""
         picks = list(picks)
+        self.observe_recorded(
+            [p.agent for p in picks],
+            [p.object for p in picks],
+            [p.start for p in picks],
+            [p.end for p in picks],
+            [p.nominal_duration for p in picks],
+        )
+
+    def observe_recorded(
+        self,
+        agents: Sequence[Agent],
+        objects: Sequence[str],
+        starts: Sequence[float],
+        ends: Sequence[float],
+        nominals: Sequence[float],
+    ) -> int:
+        """Learn from recorded picks given as columns (a store's query), in their order;
+        returns how many were kept."""
+        start, end, nominal = (np.asarray(c, dtype=float) for c in (starts, ends, nominals))
+        kept = 0
         for agent in Agent:
-            mine = [p for p in picks if p.agent == agent]
-            self.of(agent).observe_columns(
-                [p.object for p in mine],
-                [p.end - p.start for p in mine],
-                [p.nominal_duration for p in mine],
-                [p.start / HOUR for p in mine],
+            mine = np.fromiter((a == agent for a in agents), dtype=bool, count=len(agents))
+            kept += self.of(agent).observe_columns(
+                [o for o, m in zip(objects, mine, strict=True) if m],
+                end[mine] - start[mine],
+                nominal[mine],
+                start[mine] / HOUR,
             )
+        return kept
 
     def distribution(self, agent: Agent, object_id: str, nominal: float, time: float) -> Lognormal:
         """The duration of a pick by ``agent`` starting at ``time`` s of the run's clock."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -12,6 +13,7 @@ from cokitting.execution import (
     Kit,
     MemoryRecorder,
     Mode,
+    PlanDurations,
     Planner,
     Record,
     Recorder,
@@ -21,6 +23,7 @@ from cokitting.execution import (
     SolverPlanner,
     default_planner,
 )
+from cokitting.learning import ROBOT_PRIOR, LearnedDurations, Prior
 from cokitting.simulation.agents import SimulatedHuman, SimulatedRobot
 from cokitting.simulation.simulator import SimulatedCell, drive
 from cokitting.station import Station, StrainFunction
@@ -45,11 +48,21 @@ def simulate(
     cell: SimulatedCell,
     planner: Planner = default_planner,
     recorder: Recorder | None = None,
+    *,
+    learned: LearnedDurations | None = None,
 ) -> SimulationResult:
-    """Run ``kits`` in ``settings.mode``; ``recorder`` (the run store) sees every record live."""
+    """Run ``kits`` in ``settings.mode``; ``recorder`` (the run store) sees every record live.
+
+    With ``learned``, the plans use its durations, and it learns from each pick as it ends.
+    """
     memory = MemoryRecorder()
-    sink: Recorder = memory if recorder is None else Fanout((memory, recorder))
-    executor = Executor(kits, settings, planner=planner, recorder=sink)
+    recorders: tuple[Recorder, ...] = (memory,)
+    if learned is not None:
+        recorders += (learned,)
+    if recorder is not None:
+        recorders += (recorder,)
+    sink: Recorder = memory if len(recorders) == 1 else Fanout(recorders)
+    executor = Executor(kits, settings, planner=planner, recorder=sink, durations=learned)
     end = drive(executor, cell)
     return SimulationResult(settings.mode, tuple(memory.records), end)
 
@@ -65,6 +78,13 @@ def cell_for(station: Station, seed: int, strain: StrainFunction | None = None) 
     )
 
 
+def learned_durations_for(station: Station) -> LearnedDurations:
+    """An empty model of the station's worker and robot: nominal until it has picks. Its
+    prior spread of a pick is the one the station assumes (``simulation.human.cv``)."""
+    noise = station.simulation.human.cv if station.simulation.human.noise().varies else 0.05
+    return LearnedDurations(Prior(noise_cv=noise), ROBOT_PRIOR)
+
+
 def planner_for(station: Station) -> SolverPlanner:
     return SolverPlanner(station.simulation.solver, station.simulation.time_limit)
 
@@ -77,6 +97,7 @@ class StationRun:
     settings: Settings
     cell: SimulatedCell
     planner: SolverPlanner
+    learned: LearnedDurations | None = None  # the model learned durations start from
 
     @classmethod
     def of(
@@ -88,13 +109,29 @@ class StationRun:
         seed: int,
         strain: StrainFunction | None = None,
         human_remaining: HumanRemaining | None = None,
+        durations: PlanDurations | None = None,
+        learned_from: LearnedDurations | None = None,
     ) -> StationRun:
+        """``durations``: by default the station's (``worker.durations``); learned ones
+        start from ``learned_from`` (by default an empty model: nominal)."""
+        learned = None
+        if (durations or station.worker.durations) == PlanDurations.LEARNED:
+            learned = learned_from if learned_from is not None else learned_durations_for(station)
         return cls(
             kits=tuple(station.kits_for(list(orders), strain)),
             settings=station.settings(mode, human_remaining),
             cell=cell_for(station, seed, strain),
             planner=planner_for(station),
+            learned=learned,
         )
 
+    @property
+    def durations(self) -> PlanDurations:
+        return PlanDurations.NOMINAL if self.learned is None else PlanDurations.LEARNED
+
     def run(self, recorder: Recorder | None = None) -> SimulationResult:
-        return simulate(self.kits, self.settings, self.cell, self.planner, recorder)
+        """One run; learned durations start from a copy of the model, every time."""
+        learned = None if self.learned is None else copy.deepcopy(self.learned)
+        return simulate(
+            self.kits, self.settings, self.cell, self.planner, recorder, learned=learned
+        )

@@ -15,7 +15,15 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from cokitting.ergonomics import ergonomic_function
-from cokitting.execution import Distribution, DurationModel, HumanRemaining, Kit, Mode, Settings
+from cokitting.execution import (
+    Distribution,
+    DurationModel,
+    HumanRemaining,
+    Kit,
+    Mode,
+    PlanDurations,
+    Settings,
+)
 from cokitting.model import KitObject, ObjectId
 from cokitting.station.profiles import HumanProfile, RobotProfile
 
@@ -99,6 +107,7 @@ class Worker(BaseModel):
     height: float = Field(ge=100, le=250)  # cm
     hand: Literal["left", "right"] = "right"
     ergonomic_model: str = "thesis"  # a name of cokitting.ergonomics, or a function file
+    durations: PlanDurations = PlanDurations.NOMINAL  # what the plans assume of the picks
 
 
 class RandomKits(BaseModel):

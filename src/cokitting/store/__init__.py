@@ -32,6 +32,7 @@ from cokitting.store.store import (
     RunSummary,
     RunWriter,
     StoredRun,
+    WorkerPicks,
     default_url,
 )
 
@@ -65,6 +66,7 @@ __all__ = [
     "RunWriter",
     "StoreError",
     "StoredRun",
+    "WorkerPicks",
     "default_url",
     "describe",
 ]

@@ -51,7 +51,16 @@ def _typed_log(connection: Connection) -> None:
     add_column(connection, events.data)
 
 
-STEPS = (Step(2, "the typed run log: events.source and events.data", _typed_log),)
+def _worker_column(connection: Connection) -> None:
+    runs = Base.metadata.tables[RunRow.__tablename__]
+    add_column(connection, runs.c.worker)
+    next(i for i in runs.indexes if i.name == "ix_runs_worker").create(connection)
+
+
+STEPS = (
+    Step(2, "the typed run log: events.source and events.data", _typed_log),
+    Step(3, "the worker of each run: runs.worker, indexed with the station", _worker_column),
+)
 
 
 def stored_version(connection: Connection) -> int | None:

@@ -130,6 +130,23 @@ class RunSummary:
     baseline_id: int | None
     config: RunConfig
     metrics: dict[str, float]
+    worker: str = ""  # whose picks these are ("" before schema 3)
+
+
+@dataclass(frozen=True)
+class WorkerPicks:
+    """A worker's recorded picks at a station, as columns, in the order they were recorded
+    (by run, then within each run); the robot's picks of those runs too."""
+
+    runs: tuple[int, ...]
+    agents: tuple[Agent, ...]
+    objects: tuple[str, ...]
+    starts: tuple[float, ...]
+    ends: tuple[float, ...]
+    nominals: tuple[float, ...]
+
+    def __len__(self) -> int:
+        return len(self.objects)
 
 
 @dataclass(frozen=True)
@@ -238,9 +255,10 @@ class RunStore:
         label: str = "",
         baseline_id: int | None = None,
         status: RunStatus = RunStatus.RUNNING,
+        worker: str = "",
     ) -> RunWriter:
         """Create a run (running, or queued for a writer to start later) and return the
-        recorder that fills it in."""
+        recorder that fills it in; ``worker`` is whose picks it records."""
         self._writable()
         row = RunRow(
             created_at=_now(),
@@ -253,6 +271,7 @@ class RunStore:
             note="",
             config=config.model_dump(mode="json", exclude_none=True),
             baseline_id=baseline_id,
+            worker=worker,
         )
         with Session(self.engine) as session:
             session.add(row)
@@ -298,6 +317,12 @@ class RunStore:
 
     # ---- reading -----------------------------------------------------------------------
 
+    @property
+    def _has_workers(self) -> bool:
+        """Whether the store records each run's worker (schema 3 on; a store opened to read
+        is not upgraded)."""
+        return "worker" in self._columns.get(RunRow.__tablename__, set())
+
     def _read(self, table: type[Base]) -> Select[Any]:
         return _select(table, self._columns.get(table.__tablename__, set()))
 
@@ -306,6 +331,51 @@ class RunStore:
         with Session(self.engine) as session:
             rows = session.execute(self._read(RunRow).order_by(RunRow.id.desc())).mappings()
             return [self._summary(session, row) for row in rows.all()]
+
+    def workers(self, station: str | None = None) -> list[str]:
+        """The workers with recorded runs (at ``station``), in the order they first came."""
+        query = select(RunRow.worker).where(RunRow.worker.is_not(None), RunRow.worker != "")
+        if station is not None:
+            query = query.where(RunRow.station == station)
+        if not self._has_workers:
+            return []
+        with Session(self.engine) as session:
+            names = session.scalars(query.order_by(RunRow.id)).all()
+        return list(dict.fromkeys(n for n in names if n is not None))
+
+    def worker_picks(
+        self, worker: str, station: str, *, before_run: int | None = None
+    ) -> WorkerPicks:
+        """Every pick recorded in the runs of ``worker`` at ``station`` (of runs before
+        ``before_run`` only, when given), the robot's included, in the order recorded."""
+        query = (
+            select(
+                PickRow.run_id,
+                PickRow.agent,
+                PickRow.object,
+                PickRow.start,
+                PickRow.end,
+                PickRow.nominal_duration,
+            )
+            .join(RunRow, RunRow.id == PickRow.run_id)
+            .where(RunRow.worker == worker, RunRow.station == station)
+            .order_by(PickRow.run_id, PickRow.id)
+        )
+        if before_run is not None:
+            query = query.where(RunRow.id < before_run)
+        rows = []
+        if self._has_workers:
+            with Session(self.engine) as session:
+                rows = list(session.execute(query).tuples())
+        columns = list(zip(*rows, strict=True)) if rows else [()] * 6
+        return WorkerPicks(
+            runs=tuple(columns[0]),
+            agents=tuple(Agent(a) for a in columns[1]),
+            objects=tuple(columns[2]),
+            starts=tuple(columns[3]),
+            ends=tuple(columns[4]),
+            nominals=tuple(columns[5]),
+        )
 
     def summary(self, run_id: int) -> RunSummary:
         with Session(self.engine) as session:
@@ -385,6 +455,7 @@ class RunStore:
             baseline_id=row["baseline_id"],
             config=config,
             metrics=metrics,
+            worker=row.get("worker") or "",
         )
 
 
