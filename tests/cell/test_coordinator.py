@@ -31,6 +31,7 @@ from cokitting.execution import (
     InputRecord,
     MemoryRecorder,
     Mode,
+    PlanDurations,
     RobotMoved,
     SolverPlanner,
     crosses,
@@ -742,3 +743,41 @@ def test_a_new_run_against_a_controller_that_made_picks_before(
     jobs = [n.job for n in stored.notes if isinstance(n, RobotJobNote)]
     assert jobs and min(jobs) > 41
     assert CellEvent.ROBOT_UNEXPECTED not in [n.kind for n in stored.notes]
+
+
+def slow_worker(task: HumanTask) -> float:
+    """A worker who takes half as long again as the plans said, every time."""
+    return 1.5 * task.nominal
+
+
+def test_a_live_run_learns_the_worker_and_a_resumed_one_rebuilds_what_it_knew(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = setup_of(station, durations=PlanDurations.LEARNED)
+    nominal = {o.id: o.human_duration for o in station.objects}
+
+    async def scenario() -> tuple[dict[str, Any], dict[str, Any], float]:
+        async with fake_cell(setup, store) as learning:  # a whole run: the store has picks
+            await play(learning, human=lambda task: 1.5 * nominal.get(task.object or "", 0.3))
+            assert learning.coordinator.learned is not None
+        time = ManualTime()
+        async with fake_cell(setup, store, time=time) as first:
+            plan = first.coordinator.snapshot().plan
+            assert plan is not None
+            ratio = plan.instance.objects[0].human_duration / nominal[plan.instance.objects[0].id]
+            await play(first, human=slow_worker, until=mid_kit)
+            run_id = first.coordinator.run_id or 0
+            assert first.coordinator.learned is not None
+            model = first.coordinator.learned
+            at_stop = {"human": model.human.state(), "robot": model.robot.state()}
+        async with fake_cell(setup, store, resume=run_id, time=time) as second:
+            model = second.coordinator.learned
+            assert model is not None
+            resumed = {"human": model.human.state(), "robot": model.robot.state()}
+        return at_stop, resumed, ratio
+
+    at_stop, resumed, ratio = run(scenario())
+    assert ratio == pytest.approx(1.5, rel=0.1)  # the second run plans with the first's picks
+    assert resumed == at_stop
+    summary = store.summary(store.runs()[0].id)
+    assert (summary.worker, summary.config.durations) == ("worker", PlanDurations.LEARNED)

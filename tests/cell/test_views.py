@@ -8,7 +8,15 @@ import pytest
 
 from cokitting.cell.gantt import kit_so_far
 from cokitting.cell.rack import RackLayout, RackSlot
-from cokitting.cell.snapshot import CellSnapshot, HumanTask, LinkState, RobotActivity, RobotTask
+from cokitting.cell.snapshot import (
+    CellSnapshot,
+    HumanTask,
+    LearnedObject,
+    LearnedWorker,
+    LinkState,
+    RobotActivity,
+    RobotTask,
+)
 from cokitting.cell.views import Instruction, ObjectState, supervisor_view, worker_view
 from cokitting.execution import Cause, Mode, PlanRecord
 from cokitting.model import Agent, Instance, KitObject, Pick, Schedule, Status
@@ -139,6 +147,26 @@ def test_the_supervisor_sees_the_plan_still_to_start_and_the_link() -> None:
     assert view.events == ("   10.0 s  worker changed the box",)
     empty = supervisor_view(snapshot(plan=None))
     assert (empty.plan, empty.plan_cause, empty.plan_status) == ((), None, None)
+
+
+def test_the_supervisor_sees_how_far_the_worker_is_from_nominal() -> None:
+    assert supervisor_view(snapshot()).learned is None  # nominal plans
+    learned = LearnedWorker(
+        worker="anna",
+        picks=42,
+        speed=1.125,
+        drift_per_hour=0.031,
+        objects=(LearnedObject("3", 4.0, 4.6, 7), LearnedObject("12", 4.5, 5.1, 0)),
+    )
+    view = supervisor_view(snapshot(learned=learned)).learned
+    assert view is not None
+    assert (view.worker, view.picks) == ("anna", 42)
+    assert view.slower_percent == pytest.approx(12.5)
+    assert view.drift_percent_per_hour == pytest.approx(3.1)
+    assert [(o.object, o.nominal, o.learned, o.picks) for o in view.objects] == [
+        ("3", 4.0, 4.6, 7),
+        ("12", 4.5, 5.1, 0),
+    ]
 
 
 def test_the_live_chart_shows_the_kit_so_far() -> None:

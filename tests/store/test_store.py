@@ -222,3 +222,40 @@ def test_postgresql_keeps_long_names_and_large_seeds(postgres_url: str) -> None:
     assert stored.summary.seed == 2**40
     assert stored.summary.station == "s" * 300
     assert [p.object for p in stored.picks] == [long_id]
+
+
+def test_a_workers_picks_are_queried_by_worker_and_station_in_the_order_recorded(
+    tmp_path: Path,
+) -> None:
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    ids = {}
+    for worker, station in (
+        ("anna", "test"),
+        ("bruno", "test"),
+        ("anna", "other"),
+        ("anna", "test"),
+    ):
+        writer = store.begin(
+            kind=RunKind.SIMULATION,
+            mode=Mode.ONLINE,
+            station=station,
+            config=RunConfig(seed=4),
+            worker=worker,
+        )
+        with writer.closing():
+            simulate(KITS[:1], settings(), cell(), recorder=writer)
+        ids.setdefault((worker, station), []).append(writer.run_id)
+    picks = store.worker_picks("anna", "test")
+    anna = ids[("anna", "test")]
+    assert sorted(set(picks.runs)) == anna and list(picks.runs) == sorted(picks.runs)
+    first = store.load(anna[0]).picks
+    assert len(picks) == 2 * len(first)
+    assert list(picks.objects[: len(first)]) == [p.object for p in first]
+    assert list(picks.agents[: len(first)]) == [p.agent for p in first]
+    assert list(picks.nominals[: len(first)]) == [p.nominal_duration for p in first]
+    before = store.worker_picks("anna", "test", before_run=anna[1])
+    assert set(before.runs) == {anna[0]}
+    assert len(store.worker_picks("carla", "test")) == 0
+    assert store.workers() == ["anna", "bruno"]
+    assert store.workers("other") == ["anna"]
+    assert store.summary(anna[0]).worker == "anna"

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import copy
 import functools
 import logging
 from collections import deque
@@ -49,7 +50,15 @@ from cokitting.cell.link import (
 )
 from cokitting.cell.resume import MissingOnly, ReplayPlanner, ResumeError
 from cokitting.cell.setup import CellSetup
-from cokitting.cell.snapshot import CellSnapshot, HumanTask, LinkState, RobotActivity, RobotTask
+from cokitting.cell.snapshot import (
+    CellSnapshot,
+    HumanTask,
+    LearnedObject,
+    LearnedWorker,
+    LinkState,
+    RobotActivity,
+    RobotTask,
+)
 from cokitting.cell.views import SupervisorView, WorkerView
 from cokitting.execution import (
     BOX_X,
@@ -70,15 +79,18 @@ from cokitting.execution import (
     KitStartedNote,
     MemoryRecorder,
     PickDoneNote,
+    PlanDurations,
     Planner,
     PlanRecord,
     Record,
+    Recorder,
     RobotDone,
     RobotMoved,
     SetTimer,
     StartPick,
     TimerFired,
 )
+from cokitting.learning import LearnedDurations, read_document
 from cokitting.model import Agent
 from cokitting.store import (
     CellNote,
@@ -94,6 +106,7 @@ from cokitting.store import (
     RobotJobNote,
     RobotRenumberedNote,
     RobotUnexpectedNote,
+    RunConfig,
     RunKind,
     RunStatus,
     RunStore,
@@ -159,6 +172,7 @@ class Coordinator:
         self.time_source = time_source or SystemTime()
         self.executor: Executor | None = None
         self.writer: RunWriter | None = None
+        self.learned: LearnedDurations | None = None  # the plans' durations, when learned
         self.clock = RunClock(self.time_source.time(), self.time_source)
         self.finished = asyncio.Event()
         self._recent = MemoryRecorder()  # the executor's records not taken in yet
@@ -225,19 +239,42 @@ class Coordinator:
             if self.link.events.empty() and self._inputs.empty():
                 return
 
+    def _learned_durations(
+        self, config: RunConfig, worker: str, before_run: int | None
+    ) -> LearnedDurations | None:
+        """The model a run's plans learn with: the exported one it started from, or one
+        fitted from the worker's picks recorded before the run (all of them for a new run;
+        a resumed run's own picks come again through the replay). None: nominal plans."""
+        if config.durations != PlanDurations.LEARNED:
+            return None
+        if config.worker_model is not None:
+            return read_document(config.worker_model, "the run's worker model")[1]
+        model = copy.deepcopy(self.setup.learned) if self.setup.learned else LearnedDurations()
+        picks = self.store.worker_picks(worker, self.setup.station, before_run=before_run)
+        model.observe_recorded(*picks.columns)
+        return model
+
+    def _recorders(self, first: Recorder) -> Fanout:
+        """Where the executor's records go: ``first`` (the store), the screens, the model."""
+        learning = () if self.learned is None else (self.learned,)
+        return Fanout((first, self._recent, *learning))
+
     def _begin(self) -> None:
+        self.learned = self._learned_durations(self.setup.config, self.setup.worker, None)
         self.writer = self.store.begin(
             kind=RunKind.LIVE,
             mode=self.setup.settings.mode,
             station=self.setup.station,
             config=self.setup.config.model_copy(update={"epoch": self.clock.epoch}),
             label="live cell",
+            worker=self.setup.worker,
         )
         self.executor = Executor(
             self.setup.kits,
             self.setup.settings,
             planner=self.planner,
-            recorder=Fanout((self.writer, self._recent)),
+            recorder=self._recorders(self.writer),
+            durations=self.learned,
         )
         self._note(CoordinatorStartedNote(*self._stamp(), run=self.writer.run_id))
 
@@ -257,11 +294,14 @@ class Coordinator:
         if stored.inputs_derived:  # a run of schema 1: its inputs are recorded from now on
             self.writer.record_all(stored.inputs)
         missing = MissingOnly.over(self.writer, stored)
+        worker = summary.worker or self.setup.worker
+        self.learned = self._learned_durations(summary.config, worker, run_id)
         self.executor = Executor(
             self.setup.kits,
             self.setup.settings,
             planner=ReplayPlanner(stored.plans, self.planner),
-            recorder=Fanout((missing, self._recent)),
+            recorder=self._recorders(missing),
+            durations=self.learned,
         )
         pending_timers: set[float] = set()
         for record in stored.inputs:
@@ -562,6 +602,29 @@ class Coordinator:
             picks=tuple(self._kit_picks),
             finished_kits=tuple(self._kits_done),
             events=tuple(self._log),
+            learned=self._learned_worker(kit),
+        )
+
+    def _learned_worker(self, kit: int) -> LearnedWorker | None:
+        model = self.learned
+        if model is None:
+            return None
+        now = self.clock.now()
+        objects = self.setup.kits[kit].objects if kit >= 0 else ()
+        return LearnedWorker(
+            worker=self.setup.worker,
+            picks=model.human.picks,
+            speed=model.human.speed,
+            drift_per_hour=model.human.drift_per_hour,
+            objects=tuple(
+                LearnedObject(
+                    o.id,
+                    o.human_duration,
+                    model.planning_duration(Agent.HUMAN, o.id, o.human_duration, now),
+                    model.human.estimate(o.id).picks,
+                )
+                for o in objects
+            ),
         )
 
     def _publish(self) -> None:

@@ -7,7 +7,9 @@ from dataclasses import dataclass, field
 from cokitting.cell.protocol import valid_object_id
 from cokitting.cell.rack import RackLayout, RackSlot
 from cokitting.cell.robot_sim import Reachable
-from cokitting.execution import Kit, Mode, Settings
+from cokitting.execution import Kit, Mode, PlanDurations, Settings
+from cokitting.learning import LearnedDurations, WorkerDocument, document
+from cokitting.simulation.run import learned_durations_for
 from cokitting.station import Station, StationError
 from cokitting.store import RunConfig
 
@@ -20,7 +22,9 @@ class CellSetup:
     """What a live run makes and how: the kits, the executor's settings, the rack drawing.
 
     ``config`` is what the store records of the set-up. ``press_guard`` is how long after
-    an instruction appears a press is ignored as a bounce or a double press.
+    an instruction appears a press is ignored as a bounce or a double press. ``learned`` is
+    the model learned durations start from (None: the plans use nominal durations): empty,
+    to be fitted from the worker's recorded picks, or an exported model's.
     """
 
     station: str
@@ -29,6 +33,8 @@ class CellSetup:
     rack: RackLayout
     config: RunConfig = field(default_factory=RunConfig)
     press_guard: float = DEFAULT_PRESS_GUARD
+    worker: str = ""
+    learned: LearnedDurations | None = None
 
 
 def rack_layout(station: Station) -> RackLayout:
@@ -56,10 +62,14 @@ def cell_setup(
     kits: int | None = None,
     seed: int = 0,
     press_guard: float = DEFAULT_PRESS_GUARD,
+    durations: PlanDurations | None = None,
+    worker_model: tuple[WorkerDocument, LearnedDurations] | None = None,
 ) -> CellSetup:
     """The live run of ``station``: its kit orders (``kits`` of them, drawn with ``seed`` when
     they are random), the executor's settings and the rack; `StationError` if an object's
-    id cannot be sent to the robot."""
+    id cannot be sent to the robot. ``durations``: by default the station's; learned ones
+    start from ``worker_model`` (an exported model) if given, else from the worker's picks
+    in the store."""
     bad = [o.id for o in station.objects if o.robot_can_pick and not valid_object_id(o.id)]
     if bad:
         raise StationError(
@@ -70,6 +80,7 @@ def cell_setup(
         )
     orders = station.orders(kits, seed)
     settings = station.settings(mode)
+    chosen = durations or station.worker.durations
     config = RunConfig.of(
         station,
         mode,
@@ -77,7 +88,15 @@ def cell_setup(
         seed=seed,
         human_remaining=settings.human_remaining,
         strains=station.strains(),
+        durations=chosen,
     )
+    learned = None
+    if chosen == PlanDurations.LEARNED:
+        learned = learned_durations_for(station)
+        if worker_model is not None:
+            parsed, learned = worker_model
+            start = document(learned, parsed.worker, parsed.station)
+            config = config.model_copy(update={"worker_model": start})
     return CellSetup(
         station=station.name,
         kits=tuple(station.kits_for(orders)),
@@ -85,4 +104,6 @@ def cell_setup(
         rack=rack_layout(station),
         config=config,
         press_guard=press_guard,
+        worker=station.worker.id,
+        learned=learned,
     )

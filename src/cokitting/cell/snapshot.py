@@ -62,6 +62,27 @@ class LinkState:
 
 
 @dataclass(frozen=True)
+class LearnedObject:
+    """One of the kit's objects as the plans see the worker: nominal against learned D^h."""
+
+    object: str
+    nominal: float
+    learned: float
+    picks: int  # the worker's picks of it the model rests on
+
+
+@dataclass(frozen=True)
+class LearnedWorker:
+    """How far the worker is from nominal, as the learned durations have it so far."""
+
+    worker: str
+    picks: int
+    speed: float  # mean duration / nominal over the objects (1.1: 10 % slower)
+    drift_per_hour: float  # the relative change of every duration per hour of the shift
+    objects: tuple[LearnedObject, ...]  # the kit's
+
+
+@dataclass(frozen=True)
 class CellSnapshot:
     """Everything the screens show, as of ``now`` (seconds on the run clock)."""
 
@@ -89,3 +110,4 @@ class CellSnapshot:
     picks: tuple[ExecutedPick, ...]  # the kit's picks done
     finished_kits: tuple[KitRecord, ...]
     events: tuple[str, ...]  # the latest lines of the supervisor's event list
+    learned: LearnedWorker | None = None  # None when the plans use nominal durations

@@ -92,6 +92,23 @@ class KitIndices(_View):
     cost: float
 
 
+class LearnedObjectView(_View):
+    object: str
+    nominal: float  # D^h of the station [s]
+    learned: float  # what the plans use now [s]
+    picks: int
+
+
+class LearnedWorkerView(_View):
+    """How far the worker is from nominal: the plans' learned durations so far."""
+
+    worker: str
+    picks: int
+    slower_percent: float  # the worker's durations against nominal (negative: faster)
+    drift_percent_per_hour: float
+    objects: tuple[LearnedObjectView, ...]  # the kit's
+
+
 class SupervisorView(_View):
     """The supervisor's screen: the worker's view, the plan, the indices so far, the link."""
 
@@ -113,6 +130,7 @@ class SupervisorView(_View):
     refused_lines: int
     last_refused: tuple[str, ...]
     events: tuple[str, ...]
+    learned: LearnedWorkerView | None = None  # None: the plans use nominal durations
 
 
 _DONE = {Agent.HUMAN: ObjectState.DONE_HUMAN, Agent.ROBOT: ObjectState.DONE_ROBOT}
@@ -258,4 +276,22 @@ def supervisor_view(cell: CellSnapshot) -> SupervisorView:
         refused_lines=cell.link.refused,
         last_refused=cell.link.last_refused,
         events=cell.events,
+        learned=learned_worker(cell),
+    )
+
+
+def learned_worker(cell: CellSnapshot) -> LearnedWorkerView | None:
+    """The worker against nominal, as the plans' learned durations see them."""
+    learned = cell.learned
+    if learned is None:
+        return None
+    return LearnedWorkerView(
+        worker=learned.worker,
+        picks=learned.picks,
+        slower_percent=100 * (learned.speed - 1),
+        drift_percent_per_hour=100 * learned.drift_per_hour,
+        objects=tuple(
+            LearnedObjectView(object=o.object, nominal=o.nominal, learned=o.learned, picks=o.picks)
+            for o in learned.objects
+        ),
     )

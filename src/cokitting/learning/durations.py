@@ -48,7 +48,7 @@ from cokitting.model import Agent
 HOUR = 3600.0
 #: Planning durations go to the plans on this grid (s): the grid of the station's nominal
 #: durations, so that learned durations do not make the solver's time grid finer.
-PLANNING_STEP = 0.1
+PLANNING_STEP = 0.01
 #: The prior spread of the objects around the speed (``bias_cv``) counts as this many objects.
 BIAS_WEIGHT = 4.0
 #: The least spread of the objects (log variance; a 1 % cv): never all objects alike.

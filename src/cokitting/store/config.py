@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 from pydantic import BaseModel, ConfigDict, Field, JsonValue
 
-from cokitting.execution import HumanRemaining, Mode
+from cokitting.execution import HumanRemaining, Mode, PlanDurations
 from cokitting.station import Station
 
 
@@ -29,7 +29,9 @@ class RunConfig(BaseModel):
     """Enough of a run's set-up to run it again: the kits, the station as it was, the seed.
 
     ``epoch`` is the wall-clock time (Unix seconds) a live run's clock counts from, so that
-    a coordinator restarted mid-run goes on with the same clock.
+    a coordinator restarted mid-run goes on with the same clock. ``durations`` is what its
+    plans assumed; learned durations start from the worker's picks recorded before the run,
+    or from ``worker_model`` (an exported model's document) when the run started from one.
     """
 
     model_config = ConfigDict(frozen=True, extra="allow")
@@ -42,6 +44,8 @@ class RunConfig(BaseModel):
     station: dict[str, JsonValue] = Field(default_factory=dict)  # the station file, as JSON
     epoch: float | None = None
     experiment: ExperimentTag | None = None
+    durations: PlanDurations = PlanDurations.NOMINAL
+    worker_model: dict[str, JsonValue] | None = None
 
     @classmethod
     def of(
@@ -53,6 +57,7 @@ class RunConfig(BaseModel):
         seed: int,
         human_remaining: HumanRemaining,
         strains: dict[str, float],
+        durations: PlanDurations = PlanDurations.NOMINAL,
     ) -> RunConfig:
         return cls(
             mode=mode,
@@ -61,4 +66,5 @@ class RunConfig(BaseModel):
             orders=tuple(tuple(order) for order in orders),
             strains=strains,
             station=station.model_dump(mode="json"),
+            durations=durations,
         )

@@ -148,6 +148,15 @@ class WorkerPicks:
     def __len__(self) -> int:
         return len(self.objects)
 
+    @property
+    def columns(
+        self,
+    ) -> tuple[
+        tuple[Agent, ...], tuple[str, ...], tuple[float, ...], tuple[float, ...], tuple[float, ...]
+    ]:
+        """Agents, objects, starts, ends and nominal durations: what a model learns from."""
+        return self.agents, self.objects, self.starts, self.ends, self.nominals
+
 
 @dataclass(frozen=True)
 class StoredRun:
@@ -366,7 +375,7 @@ class RunStore:
         rows = []
         if self._has_workers:
             with Session(self.engine) as session:
-                rows = list(session.execute(query).tuples())
+                rows = [tuple(row) for row in session.execute(query)]
         columns = list(zip(*rows, strict=True)) if rows else [()] * 6
         return WorkerPicks(
             runs=tuple(columns[0]),

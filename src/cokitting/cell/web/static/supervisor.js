@@ -27,6 +27,30 @@
     values.forEach((value) => { const td = document.createElement("td"); td.textContent = value; tr.appendChild(td); });
   }
 
+  // How far the worker is from nominal, as the plans' learned durations have it so far.
+  function renderLearned(learned) {
+    const table = $("learned");
+    if (learned === null || learned === undefined) {
+      $("durations").textContent = "plans use the station's nominal durations";
+      table.hidden = true;
+      return;
+    }
+    const pace = learned.slower_percent;
+    const against = Math.abs(pace) < 0.05 ? "at nominal" :
+      `${Math.abs(pace).toFixed(1)} % ${pace > 0 ? "slower" : "faster"} than nominal`;
+    const drift = learned.drift_percent_per_hour;
+    $("durations").textContent = `plans use learned durations: ${learned.worker} ${against} ` +
+      `over ${learned.picks} pick(s), drift ${drift >= 0 ? "+" : ""}${drift.toFixed(1)} %/h`;
+    const body = table.querySelector("tbody");
+    body.innerHTML = "";
+    learned.objects.forEach((o) => {
+      const tr = document.createElement("tr");
+      cells(tr, [o.object, fmt(o.nominal, 1), fmt(o.learned, 1), o.picks]);
+      body.appendChild(tr);
+    });
+    table.hidden = learned.objects.length === 0;
+  }
+
   function render(s) {
     latest = s;
     receivedAt = performance.now();
@@ -38,6 +62,7 @@
     robot.textContent = `robot ${w.robot.state}` + (w.robot.object ? ` ${w.robot.object}` : "") +
       (w.robot.x !== null ? ` @ x=${w.robot.x.toFixed(2)} m` : "");
     $("worker").textContent = `${w.instruction}${w.object ? " " + w.object : ""} — ${w.message}`;
+    renderLearned(s.learned);
     $("plan-info").textContent = s.plan_number === null ? "" :
       `#${s.plan_number} · ${s.plan_cause} · ${s.plan_status} · ${fmt(s.plan_solve_ms, 1)} ms`;
     $("link").textContent = (w.robot.connected ? "connected" : `down: ${s.link_problem}`) + ` · ${s.refused_lines} refused line(s)` +
