@@ -23,6 +23,7 @@ from cokitting.execution import (
     Fanout,
     HumanRemaining,
     Mode,
+    PlanDurations,
     Record,
     RunMetrics,
     change_percent,
@@ -63,10 +64,13 @@ class CycleRun:
     run: StationRun
     store: str | None = None  # the database URL the worker writes the run into
     run_id: int | None = None  # the run created (queued) for it there
+    kind: RunKind = RunKind.EXPERIMENT
+    worker: str = ""  # whose picks the run records
+    group: str = ""  # how its label names the cycle (by default "cycle N")
 
     @property
     def label(self) -> str:
-        return f"cycle {self.cycle} {self.variant}"
+        return f"{self.group or f'cycle {self.cycle}'} {self.variant}"
 
 
 @dataclass(frozen=True)
@@ -106,7 +110,7 @@ def _queue_runs(
     with RunStore(url) as store:
         for task in tasks:
             writer = store.begin(
-                kind=RunKind.EXPERIMENT,
+                kind=task.kind,
                 mode=task.run.settings.mode,
                 station=station.name,
                 seed=task.seed,
@@ -114,12 +118,49 @@ def _queue_runs(
                 label=task.label,
                 baseline_id=baselines.get(task.cycle),
                 status=RunStatus.QUEUED,
+                worker=task.worker,
             )
             created.append(writer.run_id)
             if task.variant == BASELINE:
                 baselines[task.cycle] = writer.run_id
             queued.append(replace(task, store=url, run_id=writer.run_id))
     return queued
+
+
+def run_cycles(
+    station: Station,
+    tasks: list[CycleRun],
+    *,
+    study: str,
+    description: str,
+    workers: int | None = None,
+    store: str | None = None,
+    console: Console | None = None,
+    on_run: Callable[[ExperimentRun], None] | None = None,
+) -> list[ExperimentRun]:
+    """Every task over ``workers`` cores, the human-only runs first (they take no solver
+    time, and are their cycle's baselines); with ``store``, each created there first
+    (queued) and written as it happens. If the tasks stop early, the runs under way keep
+    what they recorded (interrupted or failed; failed too if their worker process died),
+    and the runs never started are removed."""
+    tasks = sorted(tasks, key=lambda t: t.variant != BASELINE)
+    created: list[int] = []
+    try:
+        if store is not None:
+            tasks = _queue_runs(store, station, tasks, created)
+        return run_all(
+            _simulate,
+            tasks,
+            workers=workers,
+            description=description,
+            console=console,
+            on_result=(lambda _, run: on_run(run)) if on_run else None,
+        )
+    except BaseException as exc:
+        if store is not None:  # drop the runs never started; a run left running lost its worker
+            with RunStore(store) as database:
+                database.abandon(created, f"the {study} stopped: {type(exc).__name__} {exc}")
+        raise
 
 
 def cycle_seed(seed: int, cycle: int) -> int:
@@ -188,8 +229,11 @@ def experiment(
     console: Console | None = None,
     on_run: Callable[[ExperimentRun], None] | None = None,
     store: str | None = None,
+    durations: PlanDurations | None = None,
 ) -> Experiment:
     """Run every variant on every cycle over ``workers`` cores; ``on_run`` sees each run end.
+    ``durations``: what the plans assume (by default the station's); learned durations
+    start from nothing at each cycle's start (nominal), and learn from its picks.
 
     ``store``: a database URL. Each run is created there first (queued, linked to its
     cycle's human-only run), then written as it happens by its worker. If the experiment
@@ -209,6 +253,7 @@ def experiment(
                 seed=worker_seed,
                 human_remaining=variant.human_remaining,
                 strains=strains,
+                durations=durations or station.worker.durations,
             ).model_copy(
                 update={"experiment": ExperimentTag(cycle=cycle, variant=variant.name, seed=seed)}
             )
@@ -219,26 +264,20 @@ def experiment(
                 seed=worker_seed,
                 strain=strain,
                 human_remaining=variant.human_remaining,
+                durations=durations,
             )
-            tasks.append(CycleRun(cycle, variant.name, worker_seed, config, run))
-    # the human-only runs first: they take no solver time, and are the others' baselines
-    tasks.sort(key=lambda t: t.variant != BASELINE)
-    created: list[int] = []
-    try:
-        if store is not None:
-            tasks = _queue_runs(store, station, tasks, created)
-        runs = run_all(
-            _simulate,
-            tasks,
-            workers=workers,
-            description=f"experiment: {cycles} cycles × {len(variants)} variants",
-            console=console,
-            on_result=(lambda _, run: on_run(run)) if on_run else None,
-        )
-    except BaseException as exc:
-        if store is not None:  # drop the runs never started; a run left running lost its worker
-            with RunStore(store) as database:
-                database.abandon(created, f"the experiment stopped: {type(exc).__name__} {exc}")
-        raise
+            task = CycleRun(cycle, variant.name, worker_seed, config, run, worker=station.worker.id)
+            tasks.append(task)
+    description = f"experiment: {cycles} cycles × {len(variants)} variants"
+    runs = run_cycles(
+        station,
+        tasks,
+        study="experiment",
+        description=description,
+        workers=workers,
+        store=store,
+        console=console,
+        on_run=on_run,
+    )
     runs.sort(key=lambda r: (r.cycle, [v.name for v in variants].index(r.variant)))
     return Experiment(station.name, cycles, seed, tuple(variants), tuple(runs))

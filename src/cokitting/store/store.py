@@ -89,6 +89,7 @@ class RunKind(StrEnum):
 
     SIMULATION = "simulation"  # cokit simulate, cokit demo
     EXPERIMENT = "experiment"  # cokit study experiment
+    WORKER_STUDY = "worker-study"  # cokit study worker
     LIVE = "live"  # cokit cell
 
 
