@@ -1,4 +1,4 @@
-"""The figures of the alpha study (thesis Figs. 5.5, 5.6 and 5.7)."""
+"""The figures of the alpha study (thesis Figs. 5.5, 5.6 and 5.7) and of the worker study."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from matplotlib.figure import Figure
 from cokitting.model import Schedule
 from cokitting.plots.gantt import blocks_before_plan, draw_timeline
 from cokitting.simulation.alpha_study import AlphaStudy, KitPlans
+from cokitting.simulation.worker_study import CONVERGING, WorkerStudy
 
 BASELINE_COLOR = "#d62728"
 MAKESPAN_COLOR = "#d62728"
@@ -102,4 +103,21 @@ def plans_per_alpha(kit: KitPlans) -> Figure:
         )
         ax.set_xlabel("")
     axes[-1].set_xlabel("time since the kit started [s]")
+    return figure
+
+
+def convergence_curves(study: WorkerStudy, target: float = 0.10) -> Figure:
+    """Per profile, kit by kit: the error of the learned ``D^h`` the online plans used."""
+    figure = Figure(figsize=(7.5, 4.0), layout="constrained")
+    ax = figure.subplots()
+    for profile in study.profiles:
+        errors = study.convergence(profile)
+        ax.plot(range(1, len(errors) + 1), [100 * e for e in errors], label=profile)
+    ax.axhline(100 * target, color="#555555", linewidth=0.8, linestyle="--", label="10 %")
+    ax.set_xlabel("kit of the shift")
+    ax.set_ylabel("mean |D^h planned / true mean - 1| [%]")
+    ax.set_title(f"learned durations, {CONVERGING} (mean over seeds)", fontsize=10)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
     return figure

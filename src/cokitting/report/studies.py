@@ -1,4 +1,4 @@
-"""The reports of the studies: the alpha trade-off (5.2) and the experiment (5.3)."""
+"""The reports of the studies: the alpha trade-off (5.2), the experiment (5.3), the worker."""
 
 from __future__ import annotations
 
@@ -7,10 +7,16 @@ from collections.abc import Mapping
 
 from cokitting.execution import INDICES, change_percent
 from cokitting.plots.runs import plan_evolution, weighted_boxplots
-from cokitting.plots.studies import improvement_curves, plans_per_alpha, tradeoff_scatter
+from cokitting.plots.studies import (
+    convergence_curves,
+    improvement_curves,
+    plans_per_alpha,
+    tradeoff_scatter,
+)
 from cokitting.report.page import figure, number, page, paragraph, section, table
 from cokitting.simulation.alpha_study import AlphaStudy
 from cokitting.simulation.experiment import BASELINE, Experiment
+from cokitting.simulation.worker_study import CONVERGING, WorkerStudy
 
 NAMES = {"productivity": "Λ [objects/s]", "strain": "E", "cost": "Δ"}
 
@@ -175,3 +181,91 @@ def experiment_report(
             section("Stored runs (cokit report RUN)", table(["cycle", "variant", "run"], rows, 2))
         )
     return page("CoKitting: the experiment of thesis 5.3, simulated", sections)
+
+
+def worker_table(study: WorkerStudy) -> str:
+    """Per profile and variant: the indices, against the human alone and offline-nominal."""
+    headers = ["profile", "variant", "kits", *(NAMES[i] for i in INDICES)]
+    headers += ["Λ median", "Δ median", "Λ vs human", "Λ vs offline-nominal"]
+    headers += ["Δ median vs offline-nominal"]
+    rows = []
+    for profile in study.profiles:
+        base = study.metrics(profile, BASELINE) if BASELINE in study.variant_names else None
+        offline = study.metrics(profile, "offline-nominal")
+        for name in study.variant_names:
+            m = study.metrics(profile, name)
+            versus_human = change_percent(m.productivity, base.productivity) if base else None
+            cost_median = change_percent(m.spread("cost").median, offline.spread("cost").median)
+            rows.append(
+                [
+                    profile,
+                    name,
+                    len(m.kits),
+                    *(number(m.mean(i)) for i in INDICES),
+                    number(m.spread("productivity").median),
+                    number(m.spread("cost").median),
+                    "—" if versus_human is None else f"{versus_human:+.1f} %",
+                    f"{change_percent(m.productivity, offline.productivity):+.1f} %",
+                    f"{cost_median:+.1f} %",
+                ]
+            )
+    return table(headers, rows, text_columns=2)
+
+
+def convergence_table(study: WorkerStudy, kits: tuple[int, ...] = (1, 10, 30, 100)) -> str:
+    headers = ["profile", *(f"kit {k}" for k in kits), "first kit at <= 10 %"]
+    rows = []
+    for profile in study.profiles:
+        errors = study.convergence(profile)
+        below = [k + 1 for k, e in enumerate(errors) if e <= 0.10]
+        cells = [f"{100 * errors[k - 1]:.1f} %" if k <= len(errors) else "—" for k in kits]
+        rows.append([profile, *cells, below[0] if below else "never"])
+    return table(headers, rows)
+
+
+def worker_report(
+    study: WorkerStudy,
+    run_ids: Mapping[tuple[int, str], int] | None = None,
+    seconds: float | None = None,
+) -> str:
+    timing = f" in {seconds:.1f} s" if seconds is not None else ""
+    seeds = len(study.shifts) // max(len(study.profiles), 1)
+    sections = [
+        paragraph(
+            f"Station {study.station}: for each simulated worker profile, {seeds} shift(s) of "
+            f"{study.kits} random kits, seed {study.seed}{timing}; every variant of a shift on "
+            "the same kits and the same simulated worker. The learned variants start each "
+            "shift from nothing (nominal) and learn from its picks. Δ is computed with the "
+            "bounds of each kit's first schedule on nominal durations, for every variant."
+        ),
+        section("Indices over every kit of every shift", worker_table(study)),
+        section(
+            f"How fast the plans learn the worker ({CONVERGING})",
+            figure(convergence_curves(study), "convergence of the learned durations"),
+            convergence_table(study),
+            paragraph(
+                "The error is the mean absolute relative error of the D^h of each kit's first "
+                "plan against the simulated worker's true mean pick durations at the kit's "
+                "start, for the kit's objects, averaged over the seeds."
+            ),
+        ),
+    ]
+    for profile in study.profiles:
+        boxes = {n: study.metrics(profile, n) for n in study.variant_names}
+        sections.append(
+            section(
+                f"Weighted box plots: {profile}",
+                figure(weighted_boxplots(boxes), f"weighted box plots, {profile}"),
+            )
+        )
+    if run_ids:
+        labels = {
+            r.cycle: f"{s.profile} seed {s.seed}"
+            for r in study.runs
+            for s in [study.shifts[r.cycle]]
+        }
+        rows = [(labels[c], v, run_id) for (c, v), run_id in sorted(run_ids.items())]
+        sections.append(
+            section("Stored runs (cokit report RUN)", table(["shift", "variant", "run"], rows, 2))
+        )
+    return page("CoKitting: the worker study (learned durations)", sections)
