@@ -23,13 +23,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cokitting.execution import ExecutedPick, KitStart, Mode, Record, change_percent
+from cokitting.execution import (
+    ExecutedPick,
+    KitStart,
+    Lognormal,
+    Mode,
+    PlanDurations,
+    Record,
+    change_percent,
+)
 from cokitting.learning import HOUR, LearnedDurations, Prior, fit
-from cokitting.model import Agent
+from cokitting.model import Agent, Instance, Schedule
 from cokitting.simulation.agents import SimulatedHuman, WorkState
 from cokitting.simulation.experiment import VARIANTS, experiment
 from cokitting.simulation.parallel import default_workers
-from cokitting.simulation.run import StationRun
+from cokitting.simulation.run import StationRun, simulate
 from cokitting.station import Station, default_station
 from cokitting.station.profiles import HUMAN_PROFILES, HumanProfile
 
@@ -190,6 +198,84 @@ def learning(station: Station) -> None:
             print(f"  {profile:9} {'on ' if drift else 'off'}    {cells}  {first}")
 
 
+REPLAN_TARGET = 0.05
+REPLAN_KITS = 40
+
+
+@dataclass
+class TimedPlanner:
+    """The station's planner, timed call by call."""
+
+    planner: Callable[[Instance, Schedule | None], Schedule]
+    seconds: list[float] = field(default_factory=list)
+
+    def __call__(self, instance: Instance, hint: Schedule | None) -> Schedule:
+        start = time.perf_counter()
+        schedule = self.planner(instance, hint)
+        self.seconds.append(time.perf_counter() - start)
+        return schedule
+
+
+class TimedLearned(LearnedDurations):
+    """Learned durations that add up the time spent learning and estimating."""
+
+    seconds = 0.0
+
+    def observe(self, pick: ExecutedPick) -> bool:
+        start = time.perf_counter()
+        kept = super().observe(pick)
+        self.seconds += time.perf_counter() - start
+        return kept
+
+    def planning_duration(self, agent: Agent, object_id: str, nominal: float, t: float) -> float:
+        start = time.perf_counter()
+        duration = super().planning_duration(agent, object_id, nominal, t)
+        self.seconds += time.perf_counter() - start
+        return duration
+
+    def distribution(self, agent: Agent, object_id: str, nominal: float, t: float) -> Lognormal:
+        start = time.perf_counter()
+        distribution = super().distribution(agent, object_id, nominal, t)
+        self.seconds += time.perf_counter() - start
+        return distribution
+
+
+def replanning(station: Station) -> None:
+    """What learning adds to a re-plan: the time spent learning and estimating against the
+    planner's, per plan, online on the `typical` worker (and the planner's own time with
+    learned against nominal durations, whose grid is finer)."""
+    worker_station = with_worker(station, HumanProfile(profile="typical"))
+    orders = station.orders(REPLAN_KITS, seed=2)
+    timings = {}
+    for durations in PlanDurations:
+        run = StationRun.of(worker_station, Mode.ONLINE, orders=orders, seed=2, durations=durations)
+        planner = TimedPlanner(run.planner)
+        learned = None
+        if run.learned is not None:
+            learned = TimedLearned(run.learned.human_prior, run.learned.robot_prior)
+        simulate(run.kits, run.settings, run.cell, planner, learned=learned)
+        timings[durations] = (planner.seconds, 0.0 if learned is None else learned.seconds)
+    nominal, _ = timings[PlanDurations.NOMINAL]
+    learned_plans, learning = timings[PlanDurations.LEARNED]
+    per_plan = learning / len(learned_plans)
+    plan = statistics.mean(learned_plans)
+    verdict = "meets" if per_plan / plan <= REPLAN_TARGET else "misses"
+    print(f"\nre-planning online, `typical` worker, {REPLAN_KITS} kits:")
+    print(
+        f"  nominal: {len(nominal)} plans, planner mean {1000 * statistics.mean(nominal):.2f} ms"
+        f" (median {1000 * statistics.median(nominal):.2f} ms)"
+    )
+    print(
+        f"  learned: {len(learned_plans)} plans, planner mean {1000 * plan:.2f} ms"
+        f" (median {1000 * statistics.median(learned_plans):.2f} ms);"
+        f" learning and estimating {1000 * per_plan:.3f} ms per plan"
+    )
+    print(
+        f"  learning adds {100 * per_plan / plan:.1f} % to a plan's time ({verdict} the"
+        f" {100 * REPLAN_TARGET:g} % target)"
+    )
+
+
 #: One profile field at a time, from `nominal`: how far online gets ahead of offline.
 SWEEP: dict[str, tuple[dict[str, object], ...]] = {
     "bias_cv": tuple({"bias_cv": v} for v in (0.2, 0.4, 0.6, 0.8)),
@@ -232,6 +318,7 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     station = default_station()
     fitting(station)
+    replanning(station)
     learning(station)
     if "--sweep" in sys.argv:
         sweep(station, default_workers())
