@@ -67,6 +67,7 @@ def test_simulate_human_mode_matches_its_closed_form(db: str) -> None:
     assert all(p["agent"] == "human" for k in data["kits"] for p in k["picks"])
 
 
+@pytest.mark.slow
 def test_simulate_records_the_run_and_its_baseline_then_lists_and_reports_them(
     db: str, tmp_path: Path
 ) -> None:
@@ -95,6 +96,7 @@ def test_simulate_records_the_run_and_its_baseline_then_lists_and_reports_them(
     assert not re.search(r"(src|href)=['\"]?https?:", text)  # opens offline
 
 
+@pytest.mark.slow
 def test_simulate_can_write_its_report_at_once(db: str, tmp_path: Path) -> None:
     page = tmp_path / "now.html"
     result = cokit(
@@ -147,23 +149,26 @@ def test_runs_and_report_refuse_a_store_that_does_not_exist(tmp_path: Path) -> N
     assert not typo.exists()  # only the commands that record a run create a store
 
 
+@pytest.mark.slow
 def test_study_alpha_writes_its_report_and_data(tmp_path: Path) -> None:
     out = tmp_path / "alpha"
     result = cokit(
         "study", "alpha", "--kits", "2", "--sizes", "3,4", "--workers", "1", "--out", str(out)
-    )
+    )  # --out: the old spelling of --out-dir, still taken a while
     assert result.exit_code == 0, result.stderr
+    assert "--out is deprecated" in result.stderr and "use --out-dir" in result.stderr
     assert "as Table 5.1" in result.stdout
     data = json.loads((out / "alpha-study.json").read_text())
     assert len(data["points"]) == 2 * 2 * 10
     assert "Fig. 5.5" in (out / "alpha-study.html").read_text()
 
 
+@pytest.mark.slow
 def test_study_experiment_stores_every_run_with_its_baseline(tmp_path: Path, db: str) -> None:
     out = tmp_path / "experiment"
     result = cokit(
         "study", "experiment", "--cycles", "1", "--objects", "12", "--workers", "1",
-        "--db", db, "--out", str(out),
+        "--db", db, "--out-dir", str(out),
     )  # fmt: skip
     assert result.exit_code == 0, result.stderr
     assert "Fig. 5.9" in (out / "experiment.html").read_text()
@@ -178,12 +183,13 @@ def test_study_experiment_stores_every_run_with_its_baseline(tmp_path: Path, db:
     assert all(r["baseline"] == human for r in runs if r["mode"] != "human")
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_experiment_and_the_store_keeps_each_run_as_far_as_it_went(
     tmp_path: Path, db: str
 ) -> None:
     command = [sys.executable, "-c", "from cokitting.cli import main; main()", "study",
                "experiment", "--cycles", "2", "--workers", "2", "--db", db,
-               "--out", str(tmp_path / "experiment")]  # fmt: skip
+               "--out-dir", str(tmp_path / "experiment")]  # fmt: skip
     # a session of its own, so that Ctrl-C reaches it and its workers as a terminal's would
     study = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True

@@ -8,8 +8,7 @@ from cokitting.cell.protocol import valid_object_id
 from cokitting.cell.rack import RackLayout, RackSlot
 from cokitting.cell.robot_sim import Reachable
 from cokitting.execution import Kit, Mode, PlanDurations, Settings
-from cokitting.learning import LearnedDurations, WorkerDocument, document
-from cokitting.simulation.run import learned_durations_for
+from cokitting.learning import LearnedDurations, WorkerDocument, document, starting_model
 from cokitting.station import Station, StationError
 from cokitting.store import RunConfig
 
@@ -92,7 +91,7 @@ def cell_setup(
     )
     learned = None
     if chosen == PlanDurations.LEARNED:
-        learned = learned_durations_for(station)
+        learned = starting_model(station.simulation.human.pick_cv)
         if worker_model is not None:
             parsed, learned = worker_model
             start = document(learned, parsed.worker, parsed.station)

@@ -5,22 +5,20 @@ from __future__ import annotations
 import json
 import math
 from collections import Counter
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 import typer
 from rich import box
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from cokitting.cli.app import app, err, fail, out, read_text
-from cokitting.ergonomics.angles import SIDES, Side
+from cokitting.cli.app import command_group, commands, fail, old_spellings, read_text
+from cokitting.cli.console import err, out, progress_bar
+from cokitting.ergonomics.angles import Side
 from cokitting.ergonomics.catalogue import MODELS, tabulated_function
 from cokitting.ergonomics.default import default_function_file
-from cokitting.ergonomics.figures import agreement_figure, function_figure
 from cokitting.ergonomics.function import TabulatedFunction
 from cokitting.ergonomics.humanmodel import Body
 from cokitting.ergonomics.identify import SubjectReport, identify
@@ -39,19 +37,17 @@ from cokitting.ergonomics.recording import write_csv as recording_csv
 from cokitting.ergonomics.recording import write_json as recording_json
 from cokitting.ergonomics.skeleton import POSTURE_ANGLES, SkeletonAnalysis, analyse
 from cokitting.ergonomics.thesis import agreement, summary, thesis_subjects
-from cokitting.plots import save
 
-ergo = typer.Typer(
+ergo = command_group(
     name="ergo",
     help="Ergonomics: Kinect skeleton recordings, identification, ergonomic functions.",
     no_args_is_help=True,
 )
-app.add_typer(ergo)
 
 FIGURE_SUFFIXES = (".png", ".svg", ".html")
 
 ArmOption = Annotated[
-    str | None,
+    Side | None,
     typer.Option("--arm", help="The picking arm, right or left (default: the recording's)."),
 ]
 RejectInferred = Annotated[
@@ -75,7 +71,7 @@ TrunkTolerance = Annotated[
 # `cokit reba` ---------------------------------------------------------------------------
 
 
-@app.command("reba")
+@commands.command("reba")
 def reba_command(
     file: Annotated[str, typer.Argument(help="A posture, or a JSON list of postures; - is stdin.")],
     as_json: Annotated[bool, typer.Option("--json", help="Print the result(s) as JSON.")] = False,
@@ -147,21 +143,18 @@ def _results_table(results: Sequence[RebaResult]) -> Table:
 # Shared helpers ------------------------------------------------------------------------
 
 
-def _side(arm: str | None) -> Side | None:
-    if arm is None:
-        return None
-    if arm not in SIDES:
-        fail(f"--arm: {arm!r} is neither right nor left")
-    return "right" if arm == "right" else "left"
-
-
 FormatOption = Annotated[
     str | None,
     typer.Option("--format", help="csv, json, bvh or c3d (default: the file's extension)."),
 ]
 SubjectHeight = Annotated[
     float | None,
-    typer.Option("--subject-height", help="The subject's stature, cm (if the file lacks it)."),
+    typer.Option(
+        "--subject-height",
+        min=100,
+        max=250,
+        help="The subject's stature, cm (if the file lacks it).",
+    ),
 ]
 SkeletonOption = Annotated[
     str | None,
@@ -192,7 +185,7 @@ def _skeleton_file(
     path: str,
     fmt: str | None,
     *,
-    arm: str | None,
+    arm: Side | None,
     subject_height: float | None,
     skeleton: str | None,
     units: str | None,
@@ -200,18 +193,15 @@ def _skeleton_file(
     marks: str | None,
 ) -> Recording:
     """A skeleton file of any format, with its picking phases (`sources.marks`)."""
-    from cokitting.ergonomics.sources import Options, read_skeleton  # noqa: PLC0415
-    from cokitting.ergonomics.sources.marks import apply_marks, detect_marks, read_marks  # noqa: PLC0415
+    from cokitting.ergonomics.sources import Options, read_skeleton
+    from cokitting.ergonomics.sources.marks import apply_marks, detect_marks, read_marks
 
-    side = _side(arm)
-    if subject_height is not None and not 100 <= subject_height <= 250:
-        fail(f"--subject-height: {subject_height:g} cm is not a stature")
-    options = Options(subject_height, side, skeleton, units, up_axis)
+    options = Options(subject_height, arm, skeleton, units, up_axis)
     try:
         recording = read_skeleton(Path(path), fmt, options)
         unmarked = all(phase == "" for phase in recording.phases)
         if marks == "auto" or (marks is None and unmarked):
-            picking = side or recording.arm
+            picking = arm or recording.arm
             if picking is None:
                 fail(f"{path}: the picks are found from the picking hand: give --arm")
             recording = apply_marks(recording, detect_marks(recording, picking))
@@ -223,10 +213,18 @@ def _skeleton_file(
 
 
 def _function(model: str) -> TabulatedFunction:
-    try:
-        return tabulated_function(model)
-    except ValueError as exc:
-        fail(f"--model: {exc}")
+    """``--model``: a bundled function by name, or a function file (`ValueError` if neither)."""
+    return tabulated_function(model)
+
+
+ModelOption = Annotated[
+    TabulatedFunction,
+    typer.Option(
+        metavar="|".join((*MODELS, "PATH")),
+        parser=_function,
+        help="The ergonomic function: a bundled one, or a function file.",
+    ),
+]
 
 
 def _figure_path(option: str, path: Path | None) -> None:
@@ -243,25 +241,6 @@ def _write_new(path: Path, text: str, force: bool) -> None:
         path.write_text(text, encoding="utf-8")
     except OSError as exc:
         fail(f"-o: {path}: {exc.strerror or exc}")
-
-
-@contextmanager
-def _progress(label: str) -> Iterator[Callable[[int, int], None]]:
-    """A progress bar on stderr, fed ``(done, total)``."""
-    with Progress(
-        TextColumn(label),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=err,
-        transient=True,
-    ) as bar:
-        task = bar.add_task(label, total=None)
-
-        def update(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
-
-        yield update
 
 
 def _number(value: float) -> float | None:
@@ -310,7 +289,7 @@ def skeleton_command(
     try:
         analysis = analyse(
             recording,
-            _side(arm),
+            arm,
             accept_inferred=not reject_inferred,
             trunk_upright_tolerance=trunk_tolerance,
             load_kg=load,
@@ -473,13 +452,13 @@ def _skeleton_json(
 # `cokit ergo identify` -----------------------------------------------------------------
 
 
-@ergo.command("identify")
+@ergo.command("identify", cls=old_spellings({"--output": "--out"}))
 def identify_command(
     recordings: Annotated[
         list[str], typer.Argument(help="Skeleton recordings (.csv, .json, .bvh, .c3d).")
     ],
     *,
-    output: Annotated[Path, typer.Option("-o", "--output", help="The function file to write.")],
+    output: Annotated[Path, typer.Option("--out", "-o", help="The function file to write.")],
     name: Annotated[str | None, typer.Option(help="The function's name.")] = None,
     arm: ArmOption = None,
     file_format: FormatOption = None,
@@ -516,7 +495,7 @@ def identify_command(
         function, reports = identify(
             loaded,
             name or output.stem,
-            arm=_side(arm),
+            arm=arm,
             accept_inferred=not reject_inferred,
             trunk_upright_tolerance=trunk_tolerance,
             smooth_s=smooth,
@@ -553,9 +532,7 @@ def table_command(
     worker_height: Annotated[float, typer.Option("--worker-height", help="The worker, cm.")],
     *,
     weight: Annotated[float, typer.Option("--weight", help="The object's weight, kg.")] = 0.0,
-    model: Annotated[
-        str, typer.Option(help=f"{' or '.join(MODELS)}, or a function file.")
-    ] = "default",
+    model: ModelOption = "default",  # type: ignore[assignment]  # typer parses the default
     step: Annotated[float, typer.Option(help="Object heights every this many cm.", min=1)] = 7.0,
     plot: Annotated[
         Path | None, typer.Option(help="Write a figure like Fig. 3.6/3.7 (.png, .svg, .html).")
@@ -566,7 +543,7 @@ def table_command(
     _figure_path("--plot", plot)
     if not math.isfinite(weight) or weight < 0:
         fail(f"--weight: {weight:g} kg is not a weight")
-    function = _function(model)
+    function = model
     try:
         reach = function.reach_cm(worker_height)
         heights = [float(h) for h in np.arange(step, reach + step + 1e-9, step)]
@@ -603,6 +580,9 @@ def table_command(
         measured = next(
             (s.measured() for s in thesis_subjects() if s.worker_height_cm == worker_height), []
         )
+        from cokitting.ergonomics.figures import function_figure
+        from cokitting.plots import save
+
         figure = function_figure(
             function.name,
             worker_height,
@@ -646,14 +626,16 @@ def _function_table(
 POSE_SUFFIXES = (".csv", ".json", ".bvh", ".c3d")
 
 
-@ergo.command("pose")
+@ergo.command("pose", cls=old_spellings({"--output": "--out"}))
 def pose_command(
-    worker_height: Annotated[float, typer.Option("--worker-height", help="Stature, cm.")],
+    worker_height: Annotated[
+        float, typer.Option("--worker-height", min=100, max=250, help="Stature, cm.")
+    ],
     *,
     output: Annotated[
-        Path, typer.Option("-o", "--output", help="The recording (.csv, .json, .bvh, .c3d).")
+        Path, typer.Option("--out", "-o", help="The recording (.csv, .json, .bvh, .c3d).")
     ],
-    arm: Annotated[str, typer.Option(help="The picking arm, right or left.")] = "right",
+    arm: Annotated[Side, typer.Option(help="The picking arm.")] = "right",
     step: Annotated[float, typer.Option(help="Objects every this many cm.", min=1)] = 7.0,
     frames_per_pick: Annotated[int, typer.Option(help="Frames per object.", min=1)] = 1,
     noise_mm: Annotated[float, typer.Option(help="Joint jitter, mm (σ).", min=0)] = 0.0,
@@ -672,16 +654,13 @@ def pose_command(
     suffix = output.suffix.lower()
     if suffix not in POSE_SUFFIXES:
         fail(f"-o: {output}: use a {', '.join(POSE_SUFFIXES)} file")
-    if not 100 <= worker_height <= 250:
-        fail(f"--worker-height: {worker_height:g} cm is not a stature")
-    side = _side(arm) or "right"
-    reach_cm = 100 * max_reach_m(Body(worker_height / 100), side)
+    reach_cm = 100 * max_reach_m(Body(worker_height / 100), arm)
     heights = [float(h) for h in np.arange(step, reach_cm, step)]
-    with _progress("posing") as progress:
+    with progress_bar("posing") as progress:
         picks = pick_postures(
             worker_height,
             heights,
-            side,
+            arm,
             frames_per_pick=frames_per_pick,
             noise_m=noise_mm / 1000,
             seed=seed,
@@ -690,7 +669,7 @@ def pose_command(
     if output.exists() and not force:
         fail(f"-o: {output} exists; pass --force to replace it")
     if suffix in (".csv", ".json"):
-        recording = kinect_recording(picks, worker_height, side)
+        recording = kinect_recording(picks, worker_height, arm)
         _write_new(
             output,
             recording_csv(recording) if suffix == ".csv" else recording_json(recording),
@@ -700,16 +679,16 @@ def pose_command(
         _write_mocap(output, picks, worker_height, skeleton)
     out.print(
         f"{output}: {len(picks.joints)} frames, {len(heights)} object heights from {step:g} to "
-        f"{heights[-1]:g} cm (reach {reach_cm:.0f} cm), {side} arm"
+        f"{heights[-1]:g} cm (reach {reach_cm:.0f} cm), {arm} arm"
     )
 
 
 def _write_mocap(output: Path, picks: Picks, worker_height: float, skeleton: str) -> None:
     """A BVH or C3D file of the model's postures, and its marks file (``NAME.marks.csv``)."""
-    from cokitting.ergonomics.humanmodel import t_pose  # noqa: PLC0415
-    from cokitting.ergonomics.sources.bvh import SKELETONS, write_bvh  # noqa: PLC0415
-    from cokitting.ergonomics.sources.c3d import write_c3d  # noqa: PLC0415
-    from cokitting.ergonomics.sources.marks import marks_of, write_marks  # noqa: PLC0415
+    from cokitting.ergonomics.humanmodel import t_pose
+    from cokitting.ergonomics.sources.bvh import SKELETONS, write_bvh
+    from cokitting.ergonomics.sources.c3d import write_c3d
+    from cokitting.ergonomics.sources.marks import marks_of, write_marks
 
     try:
         output.parent.mkdir(parents=True, exist_ok=True)
@@ -729,14 +708,14 @@ def _write_mocap(output: Path, picks: Picks, worker_height: float, skeleton: str
         fail(f"-o: {output}: {exc.strerror or exc}")
 
 
-@ergo.command("video")
+@ergo.command("video", cls=old_spellings({"--output": "--out"}))
 def video_command(
     video: Annotated[str, typer.Argument(help="A video of the worker picking.")],
     *,
     model: Annotated[
         Path, typer.Option("--model", help="MediaPipe's Pose Landmarker model (.task), by path.")
     ],
-    output: Annotated[Path, typer.Option("-o", "--output", help="The recording (.csv, .json).")],
+    output: Annotated[Path, typer.Option("--out", "-o", help="The recording (.csv, .json).")],
     arm: ArmOption = None,
     subject_height: SubjectHeight = None,
     marks: MarksOption = None,
@@ -744,17 +723,14 @@ def video_command(
 ) -> None:
     """A camera recording through MediaPipe's Pose Landmarker: landmarks onto the joints,
     the picks from the hand's stops (or a marks file), written as a skeleton recording."""
-    from cokitting.ergonomics.sources.camera import landmark_recording, pose_landmarks  # noqa: PLC0415
-    from cokitting.ergonomics.sources.marks import apply_marks, detect_marks, read_marks  # noqa: PLC0415
+    from cokitting.ergonomics.sources.camera import landmark_recording, pose_landmarks
+    from cokitting.ergonomics.sources.marks import apply_marks, detect_marks, read_marks
 
     suffix = output.suffix.lower()
     if suffix not in (".csv", ".json"):
         fail(f"-o: {output}: use a .csv or .json file")
     if output.exists() and not force:
         fail(f"-o: {output} exists; pass --force to replace it")
-    side = _side(arm)
-    if subject_height is not None and not 100 <= subject_height <= 250:
-        fail(f"--subject-height: {subject_height:g} cm is not a stature")
     try:
         world, visibility, presence, times = pose_landmarks(Path(video), model)
         recording = landmark_recording(
@@ -762,14 +738,14 @@ def video_command(
             visibility,
             presence,
             times,
-            arm=side,
+            arm=arm,
             subject_height_cm=subject_height,
             source=video,
         )
         if marks is None or marks == "auto":
-            if side is None:
+            if arm is None:
                 fail(f"{video}: the picks are found from the picking hand: give --arm")
-            recording = apply_marks(recording, detect_marks(recording, side))
+            recording = apply_marks(recording, detect_marks(recording, arm))
         else:
             recording = apply_marks(recording, read_marks(read_text(marks), marks))
     except RecordingError as exc:
@@ -789,15 +765,13 @@ def video_command(
 
 @ergo.command("compare")
 def compare_command(
-    model: Annotated[
-        str, typer.Option(help=f"{' or '.join(MODELS)}, or a function file.")
-    ] = "default",
+    model: ModelOption = "default",  # type: ignore[assignment]  # typer parses the default
     plot: Annotated[Path | None, typer.Option(help="Write the figure (.png, .svg, .html).")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the figures as JSON.")] = False,
 ) -> None:
     """How close a function comes to the C0 the thesis measured (167, 180, 187 cm)."""
     _figure_path("--plot", plot)
-    function = _function(model)
+    function = model
     try:
         agreements = agreement(function)
     except ValueError as exc:
@@ -837,18 +811,21 @@ def compare_command(
             table.add_row(f"{a.worker_height_cm} cm", str(n), f"{m:.2f}", f"{w:.0%}", unreached)
         out.print(table)
     if plot is not None:
+        from cokitting.ergonomics.figures import agreement_figure
+        from cokitting.plots import save
+
         save(agreement_figure(function.name, agreements), plot, title="Ĉ against C0")
         err.print(f"figure: {plot}")
 
 
-@ergo.command("default")
+@ergo.command("default", cls=old_spellings({"--output": "--out"}))
 def default_command(
-    output: Annotated[Path, typer.Option("-o", "--output", help="The function file to write.")],
+    output: Annotated[Path, typer.Option("--out", "-o", help="The function file to write.")],
     step: Annotated[float, typer.Option(help="Object heights every this many cm.", min=0.5)] = 1.0,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing file.")] = False,
 ) -> None:
     """Rebuild the default function (the bundled file) from the kinematic human model."""
-    with _progress("posing") as progress:
+    with progress_bar("posing") as progress:
         function = default_function_file(step, progress)
     _write_new(output, function.to_json(), force)
     subject = function.subjects[0]

@@ -16,6 +16,7 @@ from cokitting.learning.durations import (
     ObjectEstimate,
     Prior,
     fit,
+    starting_model,
 )
 
 __all__ = [
@@ -31,4 +32,5 @@ __all__ = [
     "document",
     "fit",
     "read_document",
+    "starting_model",
 ]

@@ -495,6 +495,16 @@ class LearnedDurations:
         return round(max(round(mean / PLANNING_STEP), 1) * PLANNING_STEP, 6)
 
 
+#: The least per-pick spread a model assumes before its picks (a station's fixed worker).
+MIN_NOISE_CV = 0.05
+
+
+def starting_model(human_noise_cv: float) -> LearnedDurations:
+    """An empty model: nominal until it has picks. Its prior spread of the worker's picks is
+    the one the station assumes of them (at least `MIN_NOISE_CV`)."""
+    return LearnedDurations(Prior(noise_cv=max(human_noise_cv, MIN_NOISE_CV)), ROBOT_PRIOR)
+
+
 def fit(
     picks: Iterable[ExecutedPick],
     human_prior: Prior = Prior(),

@@ -17,7 +17,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-from rich.console import Console
 
 from cokitting.execution import (
     Fanout,
@@ -132,10 +131,9 @@ def run_cycles(
     tasks: list[CycleRun],
     *,
     study: str,
-    description: str,
     workers: int | None = None,
     store: str | None = None,
-    console: Console | None = None,
+    progress: Callable[[int, int], None] | None = None,
     on_run: Callable[[ExperimentRun], None] | None = None,
 ) -> list[ExperimentRun]:
     """Every task over ``workers`` cores, the human-only runs first (they take no solver
@@ -152,8 +150,7 @@ def run_cycles(
             _simulate,
             tasks,
             workers=workers,
-            description=description,
-            console=console,
+            progress=progress,
             on_result=(lambda _, run: on_run(run)) if on_run else None,
         )
     except BaseException as exc:
@@ -200,10 +197,6 @@ class Experiment:
         """The indices over every kit of every cycle of one variant."""
         return RunMetrics.of([k for r in self.results(variant) for k in r.result.kits])
 
-    def cycle_metrics(self, variant: str, cycle: int) -> RunMetrics:
-        [run] = [r for r in self.results(variant) if r.cycle == cycle]
-        return run.result.metrics
-
     def overrun(self, variant: str) -> float:
         """How much longer than their first plans said the kits of a variant took, in
         percent of the planned makespans (all kits pooled): what re-planning can win back."""
@@ -226,14 +219,15 @@ def experiment(
     seed: int = 0,
     variants: Sequence[Variant] = VARIANTS,
     workers: int | None = None,
-    console: Console | None = None,
+    progress: Callable[[int, int], None] | None = None,
     on_run: Callable[[ExperimentRun], None] | None = None,
     store: str | None = None,
     durations: PlanDurations | None = None,
 ) -> Experiment:
-    """Run every variant on every cycle over ``workers`` cores; ``on_run`` sees each run end.
-    ``durations``: what the plans assume (by default the station's); learned durations
-    start from nothing at each cycle's start (nominal), and learn from its picks.
+    """Run every variant on every cycle over ``workers`` cores; ``on_run`` sees each run end,
+    ``progress(done, total)`` counts them. ``durations``: what the plans assume (by default
+    the station's); learned durations start from nothing at each cycle's start (nominal),
+    and learn from its picks.
 
     ``store``: a database URL. Each run is created there first (queued, linked to its
     cycle's human-only run), then written as it happens by its worker. If the experiment
@@ -268,15 +262,13 @@ def experiment(
             )
             task = CycleRun(cycle, variant.name, worker_seed, config, run, worker=station.worker.id)
             tasks.append(task)
-    description = f"experiment: {cycles} cycles × {len(variants)} variants"
     runs = run_cycles(
         station,
         tasks,
         study="experiment",
-        description=description,
         workers=workers,
         store=store,
-        console=console,
+        progress=progress,
         on_run=on_run,
     )
     runs.sort(key=lambda r: (r.cycle, [v.name for v in variants].index(r.variant)))

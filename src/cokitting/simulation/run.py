@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -23,7 +24,7 @@ from cokitting.execution import (
     SolverPlanner,
     default_planner,
 )
-from cokitting.learning import ROBOT_PRIOR, LearnedDurations, Prior
+from cokitting.learning import LearnedDurations, starting_model
 from cokitting.simulation.agents import SimulatedHuman, SimulatedRobot
 from cokitting.simulation.simulator import SimulatedCell, drive
 from cokitting.station import Station, StrainFunction
@@ -40,6 +41,48 @@ class SimulationResult(RecordsView):
     @property
     def metrics(self) -> RunMetrics:
         return RunMetrics.of(self.kits)
+
+    def to_json(self) -> str:
+        """The JSON of ``cokit simulate --json``: the indices, and every kit as executed."""
+        metrics = self.metrics
+        return json.dumps(
+            {
+                "metrics": {
+                    "productivity": metrics.productivity,
+                    "strain": metrics.strain,
+                    "cost": metrics.cost,
+                    "kits": [
+                        {
+                            "kit": m.kit,
+                            "productivity": m.productivity,
+                            "strain": m.strain,
+                            "cost": m.cost,
+                            "duration": m.duration,
+                        }
+                        for m in metrics.kits
+                    ],
+                },
+                "kits": [
+                    {
+                        "kit": kit.kit,
+                        "objects": list(kit.objects),
+                        "start": kit.start,
+                        "end": kit.end,
+                        "picks": [
+                            {
+                                "object": p.object,
+                                "agent": p.agent.value,
+                                "start": p.start,
+                                "end": p.end,
+                                "x": p.x,
+                            }
+                            for p in sorted(kit.picks, key=lambda p: (p.start, p.agent))
+                        ],
+                    }
+                    for kit in self.kits
+                ],
+            }
+        )
 
 
 def simulate(
@@ -79,10 +122,8 @@ def cell_for(station: Station, seed: int, strain: StrainFunction | None = None) 
 
 
 def learned_durations_for(station: Station) -> LearnedDurations:
-    """An empty model of the station's worker and robot: nominal until it has picks. Its
-    prior spread of a pick is the one the station assumes (``simulation.human.cv``)."""
-    noise = station.simulation.human.cv if station.simulation.human.noise().varies else 0.05
-    return LearnedDurations(Prior(noise_cv=noise), ROBOT_PRIOR)
+    """An empty model of the station's worker and robot (nominal until it has picks)."""
+    return starting_model(station.simulation.human.pick_cv)
 
 
 def planner_for(station: Station) -> SolverPlanner:

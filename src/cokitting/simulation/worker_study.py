@@ -23,7 +23,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from rich.console import Console
 
 from cokitting.execution import Cause, KitRecord, Mode, PlanDurations, RunMetrics
 from cokitting.learning import HOUR
@@ -190,7 +189,7 @@ def worker_study(
     seed: int = 0,
     variants: Sequence[WorkerVariant] = VARIANTS,
     workers: int | None = None,
-    console: Console | None = None,
+    progress: Callable[[int, int], None] | None = None,
     on_run: Callable[[ExperimentRun], None] | None = None,
     store: str | None = None,
 ) -> WorkerStudy:
@@ -250,11 +249,9 @@ def worker_study(
         station,
         tasks,
         study="worker study",
-        description=f"worker study: {len(profiles)} profiles × {seeds} seeds × "
-        f"{len(variants)} variants",
         workers=workers,
         store=store,
-        console=console,
+        progress=progress,
         on_run=on_run,
     )
     names = [v.name for v in variants]

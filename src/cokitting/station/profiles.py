@@ -153,6 +153,11 @@ class HumanProfile(BaseModel):
         """The per-pick noise around a pick's mean."""
         return DurationModel(self.distribution, self.cv)
 
+    @property
+    def pick_cv(self) -> float:
+        """How much one pick varies around its mean (0 for fixed durations)."""
+        return self.cv if self.noise().varies else 0.0
+
 
 class RobotProfile(BaseModel):
     """How the simulated robot's picks last: ``D^r * duration_factor * bias_i``, with noise."""
