@@ -226,3 +226,32 @@ def _wait_for_a_solver_run_with_picks(db: str, study: subprocess.Popen[str]) -> 
                         return run.id, picks
         time.sleep(0.05)
     raise AssertionError(f"no run got under way: {study.communicate(timeout=30)}")
+
+
+def test_study_worker_prints_exactly_its_json_and_writes_its_report(
+    db: str, tmp_path: Path
+) -> None:
+    out_dir = tmp_path / "worker"
+    result = cokit(
+        "study", "worker", "--profile", "novice", "--kits", "3", "--seeds", "1",
+        "--workers", "1", "--db", db, "--out-dir", str(out_dir), "--json",
+    )  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert set(data) == {"variants", "convergence"}
+    assert [v["variant"] for v in data["variants"]] == [
+        "human", "offline-nominal", "online-nominal", "offline-learned", "online-learned",
+    ]  # fmt: skip
+    assert all(
+        set(v) == {"profile", "variant", "productivity", "strain", "cost"} for v in data["variants"]
+    )
+    assert [(c["profile"], c["kit"]) for c in data["convergence"]] == [
+        ("novice", k) for k in (1, 2, 3)
+    ]
+    assert (out_dir / "worker-study.html").read_text().count("<img") >= 2
+    assert json.loads((out_dir / "worker-study.json").read_text()) == data
+    with RunStore(db) as store:
+        assert len(store.runs()) == 5
+    unknown = cokit("study", "worker", "--profile", "expert", "--no-store")
+    assert unknown.exit_code == 2
+    assert "--profile: unknown expert" in unknown.stderr

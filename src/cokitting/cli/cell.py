@@ -16,6 +16,7 @@ import typer
 from cokitting.cell.setup import DEFAULT_PRESS_GUARD
 from cokitting.cli.app import DbOption, StationArgument, commands, fail, positive, station_of
 from cokitting.cli.console import err, out
+from cokitting.cli.worker import DurationsOption, WorkerModelOption
 from cokitting.execution import Mode
 
 if TYPE_CHECKING:
@@ -100,10 +101,13 @@ def cell_command(
         bool, typer.Option("--exit-when-done", help="Stop when every kit is done.")
     ] = False,
     verbose: Annotated[bool, typer.Option("--verbose", "-v", help="Log every event.")] = False,
+    durations: DurationsOption = None,
+    worker_model: WorkerModelOption = None,
 ) -> None:
     """Run the live cell: the worker's screen and "done" button, the robot, the online plan."""
     from cokitting.cell.runner import CellOptions, EmbeddedRobot
     from cokitting.cell.setup import cell_setup, reachable
+    from cokitting.cli.worker import chosen_durations, read_worker_model
     from cokitting.execution import SolverPlanner
     from cokitting.station import StationError
     from cokitting.store import RunStore, StoreError
@@ -113,8 +117,18 @@ def cell_command(
     except ValueError as exc:
         fail(str(exc))
     station = station_of(station_file)
+    plans = chosen_durations(station, durations, worker_model)
+    start = None if worker_model is None else read_worker_model(worker_model)
     try:
-        setup = cell_setup(station, mode, kits=kits, seed=seed, press_guard=press_guard)
+        setup = cell_setup(
+            station,
+            mode,
+            kits=kits,
+            seed=seed,
+            press_guard=press_guard,
+            durations=plans,
+            worker_model=start,
+        )
     except (StationError, ValueError) as exc:
         fail(str(exc))
     try:
@@ -161,6 +175,10 @@ async def _serve(
     robot = cell.options.robot
     where = "the embedded simulator" if isinstance(robot, EmbeddedRobot) else robot
     err.print(f"live cell: {what}, {len(cell.setup.kits)} kits, robot: {where}")
+    if coordinator.learned is not None:
+        from cokitting.cli.worker import say_if_nominal
+
+        say_if_nominal(coordinator.learned, cell.setup.worker, cell.setup.station)
     out.print(f"worker's screen: {cell.url}/")
     out.print(f"supervisor:      {cell.url}/supervisor")
     try:

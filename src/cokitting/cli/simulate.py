@@ -1,4 +1,4 @@
-"""`cokit simulate`, `cokit study alpha|experiment`, `cokit runs` and `cokit report`."""
+"""`cokit simulate`, `cokit study alpha|experiment|worker`, `cokit runs` and `cokit report`."""
 
 from __future__ import annotations
 
@@ -22,14 +22,17 @@ from cokitting.cli.app import (
     opened_store,
     station_of,
 )
+from cokitting.cli.worker import DurationsOption, WorkerModelOption
 from cokitting.execution import HumanRemaining, Mode
 from cokitting.simulation.alpha_study import KIT_SIZES, KITS_PER_SIZE
 from cokitting.simulation.experiment import CYCLES, MIN_OBJECTS
+from cokitting.simulation.worker_study import KITS, SEEDS
 
 if TYPE_CHECKING:
     from rich.table import Table
 
     from cokitting.simulation.experiment import Experiment
+    from cokitting.simulation.worker_study import WorkerStudy
 
 SHORT_LABELS = {"productivity": "Λ [obj/s]", "strain": "E", "cost": "Δ"}
 
@@ -59,21 +62,32 @@ def simulate_command(
     report: Annotated[
         Path | None, typer.Option(help="Also write the run's HTML report to this file.")
     ] = None,
+    durations: DurationsOption = None,
+    worker_model: WorkerModelOption = None,
 ) -> None:
     """Simulate kits on a simulated clock, against the human alone; record the run."""
     from cokitting.cli.console import KitLog, err, out, summary_table
+    from cokitting.cli.worker import chosen_durations, model_to_start_from
+    from cokitting.execution import PlanDurations
+    from cokitting.learning import document
     from cokitting.report import write_run_report
     from cokitting.simulation import run_with_baseline
 
     station = station_of(station_file)
     if report is not None and not store_runs:
         fail("--report needs the run store: drop --no-store")
+    plans = chosen_durations(station, durations, worker_model)
     try:
         orders = station.orders(kits, seed)
     except ValueError as exc:
         fail(f"--kits: {exc}")
     log = KitLog(err, len(orders))
     with maybe_store(db, store_runs) as store:
+        learned, started_from = None, None
+        if plans == PlanDurations.LEARNED and mode != Mode.HUMAN:
+            learned, from_file = model_to_start_from(station, store, worker_model)
+            if from_file is not None:
+                started_from = document(learned, from_file.worker, from_file.station)
         try:
             recorded = run_with_baseline(
                 station,
@@ -83,6 +97,9 @@ def simulate_command(
                 human_remaining=human_remaining,
                 store=store,
                 observer=log,
+                durations=plans,
+                learned_from=learned,
+                worker_model=started_from,
             )
         except KeyboardInterrupt:
             err.print("interrupted: the run keeps what it recorded")
@@ -266,8 +283,10 @@ def study_experiment_command(
     out_dir: Annotated[Path, typer.Option("--out-dir", help="Folder for the report.")] = Path(
         "out/study-experiment"
     ),
+    durations: DurationsOption = None,
 ) -> None:
-    """The experiment of thesis 5.3: online vs offline vs human-only, Figs. 5.9 and 5.10."""
+    """The experiment of thesis 5.3: online vs offline vs human-only, Figs. 5.9 and 5.10.
+    With learned durations, each cycle's plans learn from its own picks, from nominal."""
     from cokitting.cli.console import err, out, print_wide, progress_bar
     from cokitting.report import experiment_report
     from cokitting.simulation.experiment import VARIANTS
@@ -288,6 +307,7 @@ def study_experiment_command(
                 workers=workers,
                 progress=progress,
                 store=url,
+                durations=durations,
             )
     except KeyboardInterrupt:
         kept = "" if url is None else f"; {url} keeps every run as far as it went"
@@ -329,4 +349,114 @@ def _variants_table(result: Experiment) -> Table:
             cells += [f"{m.mean(index):.4f}", f"{change:+.1f} %"]
         cells += [f"{m.spread('cost').median:.4f}", f"{result.overrun(name):+.1f} %"]
         table.add_row(*cells)
+    return table
+
+
+@study_app.command("worker")
+def study_worker_command(
+    station_file: StationArgument = None,
+    *,
+    profile: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--profile",
+            help="A simulated worker profile (nominal, typical, novice, tiring); repeat it "
+            "for several (default: all).",
+        ),
+    ] = None,
+    kits: Annotated[int, typer.Option(min=1, help="Kits per shift.")] = KITS,
+    seeds: Annotated[int, typer.Option(min=1, help="Shifts per profile, one per seed.")] = SEEDS,
+    seed: SeedOption = 0,
+    workers: WorkersOption = None,
+    db: DbOption = None,
+    store_runs: Annotated[
+        bool, typer.Option("--store/--no-store", help="Record every run in the store.")
+    ] = True,
+    out_dir: Annotated[
+        Path, typer.Option("--out-dir", help="Folder for the report and data.")
+    ] = Path("out/study-worker"),
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the indices and the convergence as JSON.")
+    ] = False,
+) -> None:
+    """What plans that learn the worker buy: every variant of nominal and learned durations,
+    online and offline, for each simulated worker profile."""
+    import json
+
+    from cokitting.cli.console import err, out, print_wide, progress_bar
+    from cokitting.report import worker_report
+    from cokitting.simulation.worker_study import PROFILES, VARIANTS, worker_study
+    from cokitting.station.profiles import HUMAN_PROFILES
+
+    station = station_of(station_file)
+    profiles = tuple(dict.fromkeys(profile or PROFILES))
+    unknown = [p for p in profiles if p not in HUMAN_PROFILES]
+    if unknown:
+        fail(f"--profile: unknown {', '.join(unknown)}; bundled: {', '.join(HUMAN_PROFILES)}")
+    with maybe_store(db, store_runs) as store:
+        url = None if store is None else store.url
+    started = time.perf_counter()
+    label = f"worker study: {len(profiles)} profiles × {seeds} seeds × {len(VARIANTS)} variants"
+    try:
+        with progress_bar(label, transient=False) as progress:
+            study = worker_study(
+                station,
+                profiles=profiles,
+                kits=kits,
+                seeds=seeds,
+                seed=seed,
+                workers=workers,
+                progress=progress,
+                store=url,
+            )
+    except KeyboardInterrupt:
+        kept = "" if url is None else f"; {url} keeps every run as far as it went"
+        err.print(f"interrupted{kept}")
+        raise typer.Exit(130) from None
+    except BrokenProcessPool:
+        kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
+        fail(f"a worker process died (killed, or out of memory){kept}", status=1)
+    seconds = time.perf_counter() - started
+    run_ids = {(r.cycle, r.variant): r.run_id for r in study.runs if r.run_id is not None}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    page = out_dir / "worker-study.html"
+    page.write_text(worker_report(study, run_ids, seconds), encoding="utf-8")
+    data = out_dir / "worker-study.json"
+    results = study.to_json()
+    data.write_text(json.dumps(results), encoding="utf-8")
+    if as_json:
+        print(json.dumps(results))
+        return
+    print_wide(_worker_table(study))
+    out.print(f"{len(study.runs)} runs in {seconds:.1f} s; report: {page}; data: {data}")
+
+
+def _worker_table(study: WorkerStudy) -> Table:
+    """Per profile and variant the indices, against offline on nominal durations, and how
+    far the learned durations were from the worker after 30 kits."""
+    from rich.table import Table
+
+    from cokitting.execution import INDICES, change_percent
+    from cokitting.simulation.worker_study import CONVERGING
+
+    table = Table(title=f"{study.kits} kits per shift, against offline-nominal")
+    table.add_column("profile")
+    table.add_column("variant")
+    for index in INDICES:
+        table.add_column(SHORT_LABELS[index], justify="right")
+        table.add_column("change", justify="right")
+    table.add_column("D^h error at kit 30", justify="right")
+    for profile in study.profiles:
+        base = study.metrics(profile, "offline-nominal")
+        errors = study.convergence(profile)
+        for name in study.variant_names:
+            m = study.metrics(profile, name)
+            cells = [profile, name]
+            for index in INDICES:
+                change = change_percent(m.mean(index), base.mean(index))
+                cells += [f"{m.mean(index):.4f}", f"{change:+.1f} %"]
+            error = ""
+            if name == CONVERGING and errors:
+                error = f"{100 * errors[min(30, len(errors)) - 1]:.1f} %"
+            table.add_row(*cells, error)
     return table
