@@ -1,8 +1,12 @@
 """Learned durations: how fast the model fits and updates, and how fast it learns a worker.
 
-* Fitting from 10 000 recorded picks (target <= 50 ms), from the executor's records and from
-  columns (what a store query returns), and the cost of one update (a pick, then the
-  durations of a kit's objects for the next plan).
+Its tables go into docs/benchmarks.md (``--no-publish``: printed only).
+
+* Fitting from 10 000 recorded picks (target <= 50 ms): from the executor's records, from a
+  SQLite store (the query and the fit), from columns; the cost of one update (a pick, then
+  the durations of a kit's objects for the next plan).
+* Re-planning: what learning adds to a plan's time online (target <= 5 %), and the
+  planner's own time on learned against nominal durations.
 * Convergence: shifts of the simulated worker alone (every object of every kit picked by
   the worker, so every object is seen as often as it is ordered), the model fed each pick
   as it ends, starting empty; at each kit's start, the mean absolute relative error of the
@@ -10,19 +14,21 @@
   <= 10 % within 30 kits on `typical`). With and without the drift term, on every profile.
 * With ``--sweep``: online against offline on nominal plans as one field of the simulated
   worker moves away from `nominal` (what a worker would have to be for the thesis's gap).
+* With ``--study``: the worker study at full size (`cokit study worker`), its table.
 """
 
 from __future__ import annotations
 
-import os
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from _tables import markdown_table, published
 from cokitting.execution import (
     ExecutedPick,
     KitStart,
@@ -38,8 +44,10 @@ from cokitting.simulation.agents import SimulatedHuman, WorkState
 from cokitting.simulation.experiment import VARIANTS, experiment
 from cokitting.simulation.parallel import default_workers
 from cokitting.simulation.run import StationRun, simulate
+from cokitting.simulation.worker_study import worker_study
 from cokitting.station import Station, default_station
 from cokitting.station.profiles import HUMAN_PROFILES, HumanProfile
+from cokitting.store import OpenMode, RunConfig, RunKind, RunStore
 
 FIT_PICKS = 10_000
 FIT_TARGET_MS = 50.0
@@ -93,10 +101,36 @@ def best_ms(run: Callable[[], object], repeat: int = 7) -> float:
     return min(times) * 1000
 
 
+def stored(picks: list[ExecutedPick], url: str, worker: str, station: str) -> None:
+    """The picks as one run of ``worker`` in a store."""
+    with RunStore(url) as store:
+        writer = store.begin(
+            kind=RunKind.SIMULATION,
+            mode=Mode.ONLINE,
+            station=station,
+            config=RunConfig(),
+            worker=worker,
+        )
+        with writer.closing():
+            writer.record_all(picks)
+
+
 def fitting(station: Station) -> None:
     picks = recorded_picks(station, FIT_PICKS, 1)
-    from_records = best_ms(lambda: fit(picks))
     humans = [p for p in picks if p.agent == Agent.HUMAN]
+    with tempfile.TemporaryDirectory() as folder:
+        url = f"sqlite:///{folder}/runs.db"
+        stored(picks, url, "anna", station.name)
+        with RunStore(url, mode=OpenMode.READ) as store:
+
+            def from_the_store() -> LearnedDurations:
+                model = LearnedDurations()
+                model.observe_recorded(*store.worker_picks("anna", station.name).columns)
+                return model
+
+            from_store = best_ms(from_the_store)
+            query = best_ms(lambda: store.worker_picks("anna", station.name))
+    from_records = best_ms(lambda: fit(picks))
     columns = (
         [p.object for p in humans],
         np.array([p.end - p.start for p in humans]),
@@ -111,14 +145,8 @@ def fitting(station: Station) -> None:
             model.observe(pick)
 
     one_by_one = best_ms(feed_one_by_one, repeat=3)
-    verdict = "meets" if from_records <= FIT_TARGET_MS else "misses"
-    print(f"fit from {FIT_PICKS} recorded picks ({len(humans)} the worker's):")
-    print(f"  from the executor's records {from_records:.1f} ms", end=" ")
-    print(f"({verdict} the {FIT_TARGET_MS:g} ms target)")
-    print(f"  from columns {from_columns:.1f} ms (the worker's picks only)")
-    print(f"  one by one {one_by_one:.1f} ms")
     model = fit(picks)
-    kit = [o for o in station.kit_objects().values()][:9]
+    kit = list(station.kit_objects().values())[:9]
     updates = []
     for k in range(2000):
         pick = picks[k % len(picks)]
@@ -128,10 +156,23 @@ def fitting(station: Station) -> None:
             model.planning_duration(Agent.HUMAN, obj.id, obj.human_duration, pick.end)
             model.distribution(Agent.HUMAN, obj.id, obj.human_duration, pick.end)
         updates.append(time.perf_counter() - start)
+    verdict = "meets" if from_records <= FIT_TARGET_MS else "MISSES"
     print(
-        f"  one update (a pick, then the planning durations and distributions of 9 objects):"
-        f" median {statistics.median(updates) * 1e6:.0f} µs, p95"
-        f" {np.percentile(updates, 95) * 1e6:.0f} µs"
+        f"Fitting a model from {FIT_PICKS} recorded picks ({len(humans)} the worker's, "
+        f"the rest the robot's), best of 7 (target <= {FIT_TARGET_MS:g} ms: {verdict}):\n"
+    )
+    rows = [
+        ("from the executor's records (`fit`)", f"{from_records:.1f}"),
+        ("from a SQLite store: the query and the fit", f"{from_store:.1f}"),
+        ("of which the query", f"{query:.1f}"),
+        ("from columns, the worker's picks only", f"{from_columns:.1f}"),
+        ("one pick at a time (`observe`)", f"{one_by_one:.1f}"),
+    ]
+    print(markdown_table(["how", "ms"], rows))
+    print(
+        f"\nOne update (a pick learned, then the planning durations and distributions of 9 "
+        f"objects): median {statistics.median(updates) * 1e6:.0f} µs, p95 "
+        f"{np.percentile(updates, 95) * 1e6:.0f} µs."
     )
 
 
@@ -183,10 +224,13 @@ def convergence(station: Station, profile: str, drift: bool) -> np.ndarray:
 
 
 def learning(station: Station) -> None:
-    print(f"\nconvergence, the worker alone, {SEEDS} shifts of {KITS} kits per profile;")
-    print("mean absolute relative error of D^h against the true means of each kit's objects:")
-    header = "  profile   drift  kit 1   kit 10  kit 30  kit 100  first kit <= 10 %"
-    print(header)
+    print(
+        f"The worker alone, {SEEDS} shifts of {KITS} kits per profile, the model fed each "
+        "pick as it ends, from nothing: the mean absolute relative error of the planning "
+        "durations of each kit's objects against the simulated worker's true means then "
+        f"(target: <= 10 % within {CONVERGENCE_KIT} kits on `typical`).\n"
+    )
+    rows = []
     for profile in HUMAN_PROFILES:
         for drift in (False, True):
             errors = convergence(station, profile, drift).mean(axis=0)
@@ -194,8 +238,14 @@ def learning(station: Station) -> None:
             first = f"{below[0] + 1}" if below.size else "never"
             late = errors[CONVERGENCE_KIT - 1 :]
             first += "" if (late <= ERROR_TARGET).all() else " (not every kit after)"
-            cells = "  ".join(f"{100 * errors[k - 1]:5.1f} %" for k in (1, 10, 30, KITS))
-            print(f"  {profile:9} {'on ' if drift else 'off'}    {cells}  {first}")
+            cells = [f"{100 * errors[k - 1]:.1f} %" for k in (1, 10, 30, KITS)]
+            rows.append((profile, "on" if drift else "off", *cells, first))
+    print(
+        markdown_table(
+            ["profile", "drift", "kit 1", "kit 10", "kit 30", f"kit {KITS}", "first kit <= 10 %"],
+            rows,
+        )
+    )
 
 
 REPLAN_TARGET = 0.05
@@ -259,20 +309,37 @@ def replanning(station: Station) -> None:
     learned_plans, learning = timings[PlanDurations.LEARNED]
     per_plan = learning / len(learned_plans)
     plan = statistics.mean(learned_plans)
-    verdict = "meets" if per_plan / plan <= REPLAN_TARGET else "misses"
-    print(f"\nre-planning online, `typical` worker, {REPLAN_KITS} kits:")
+    verdict = "meets" if per_plan / plan <= REPLAN_TARGET else "MISSES"
     print(
-        f"  nominal: {len(nominal)} plans, planner mean {1000 * statistics.mean(nominal):.2f} ms"
-        f" (median {1000 * statistics.median(nominal):.2f} ms)"
+        f"Online, the `typical` worker, {REPLAN_KITS} kits (seed 2): the planner's time per "
+        "plan, and the time spent learning and estimating (every pick learned, every "
+        "object's duration for every plan, every pick's distribution at its start):\n"
+    )
+    rows = [
+        (
+            "nominal",
+            len(nominal),
+            f"{1000 * statistics.mean(nominal):.2f}",
+            f"{1000 * statistics.median(nominal):.2f}",
+            "—",
+        ),
+        (
+            "learned",
+            len(learned_plans),
+            f"{1000 * plan:.2f}",
+            f"{1000 * statistics.median(learned_plans):.2f}",
+            f"{1000 * per_plan:.3f}",
+        ),
+    ]
+    print(
+        markdown_table(
+            ["durations", "plans", "planner mean [ms]", "median [ms]", "learning per plan [ms]"],
+            rows,
+        )
     )
     print(
-        f"  learned: {len(learned_plans)} plans, planner mean {1000 * plan:.2f} ms"
-        f" (median {1000 * statistics.median(learned_plans):.2f} ms);"
-        f" learning and estimating {1000 * per_plan:.3f} ms per plan"
-    )
-    print(
-        f"  learning adds {100 * per_plan / plan:.1f} % to a plan's time ({verdict} the"
-        f" {100 * REPLAN_TARGET:g} % target)"
+        f"\nLearning adds {100 * per_plan / plan:.1f} % to a plan's time (target <= "
+        f"{100 * REPLAN_TARGET:g} %: {verdict})."
     )
 
 
@@ -291,38 +358,82 @@ def sweep(station: Station, workers: int) -> None:
     """Online against offline, both on nominal plans (the thesis's comparison), as one field
     of the simulated worker moves away from `nominal` (3 cycles, 42 kits per variant)."""
     variants = [v for v in VARIANTS if v.name in ("online", "offline")]
-    print("\nonline against offline on nominal plans, weighted medians (the thesis: Λ +19 %,")
-    print("Δ -17 %), 3 cycles of 42 kits:")
+    print(
+        "Online against offline, both on nominal plans (the thesis's comparison; the thesis "
+        "measured Λ +19 % and Δ -17 % in the weighted medians), as one field of the simulated "
+        "worker moves away from `nominal` (3 cycles, 42 kits per variant; delays of 15 s on "
+        "average, with the probability per pick given).\n"
+    )
     points: list[tuple[dict[str, object], str]] = [({}, "nominal")]
     for field_name, changes in SWEEP.items():
         for change in changes:
             value = change[field_name]
             shown = value["probability"] if isinstance(value, dict) else value
             points.append((change, f"{field_name} {shown}"))
+    rows = []
     for change, label in points:
         profile = HumanProfile.model_validate({"profile": "nominal", **change})
         result = experiment(with_worker(station, profile), variants=variants, workers=workers)
         online, offline = result.metrics("online"), result.metrics("offline")
-        medians = {
-            index: change_percent(online.spread(index).median, offline.spread(index).median)
+        medians = [
+            change_percent(online.spread(index).median, offline.spread(index).median)
             for index in ("productivity", "cost")
-        }
-        overrun = result.overrun("offline")
-        print(
-            f"  {label:28} Λ median {medians['productivity']:+5.1f} %"
-            f"  Δ median {medians['cost']:+5.1f} %  offline kits vs their plans {overrun:+5.1f} %"
+        ]
+        rows.append(
+            (label, *(f"{m:+.1f} %" for m in medians), f"{result.overrun('offline'):+.1f} %")
         )
+    print(
+        markdown_table(["worker", "Λ median", "Δ median", "offline kits against their plans"], rows)
+    )
+
+
+def study(station: Station, workers: int) -> None:
+    """The worker study at full size (`cokit study worker`), its table."""
+    started = time.perf_counter()
+    result = worker_study(station, workers=workers)
+    seconds = time.perf_counter() - started
+    print(
+        f"`cokit study worker`: {len(result.profiles)} profiles × {SEEDS} shifts of "
+        f"{result.kits} kits × {len(result.variants)} variants, {len(result.runs)} runs on "
+        f"{workers} cores in {seconds:.0f} s. Against offline-nominal; Δ on the nominal "
+        "bounds; the error of the online-learned plans' D^h after 30 kits.\n"
+    )
+    rows = []
+    for profile in result.profiles:
+        base = result.metrics(profile, "offline-nominal")
+        errors = result.convergence(profile)
+        for name in result.variant_names:
+            m = result.metrics(profile, name)
+            cells = [profile, name]
+            for index in ("productivity", "strain", "cost"):
+                change = change_percent(m.mean(index), base.mean(index))
+                cells.append(f"{m.mean(index):.4f} ({change:+.1f} %)")
+            median = change_percent(m.spread("cost").median, base.spread("cost").median)
+            cells.append(f"{median:+.1f} %")
+            cells.append(f"{100 * errors[29]:.1f} %" if name == "online-learned" else "")
+            rows.append(cells)
+    print(
+        markdown_table(
+            ["profile", "variant", "Λ", "E", "Δ", "Δ median", "D^h error at kit 30"], rows
+        )
+    )
 
 
 def main() -> None:
-    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    publish = "--no-publish" not in sys.argv
     station = default_station()
-    fitting(station)
-    replanning(station)
-    learning(station)
+    with published("worker-fit", publish):
+        fitting(station)
+    with published("worker-replan", publish):
+        replanning(station)
+    with published("worker-convergence", publish):
+        learning(station)
     if "--sweep" in sys.argv:
-        sweep(station, default_workers())
-    print(f"load average {os.getloadavg()[0]:.2f}")
+        with published("worker-sweep", publish):
+            sweep(station, default_workers())
+    if "--study" in sys.argv:
+        with published("worker-study", publish):
+            study(station, default_workers())
 
 
 if __name__ == "__main__":

@@ -55,6 +55,8 @@ def station_file(tmp_path: Path) -> Path:
         (["--press-guard", "-1"], "'--press-guard'"),
         (["--port", "70000"], "--port"),
         (["--kits", "5"], "lists 1 kits, not 5"),
+        (["--worker-model", "w.json"], "--worker-model: the plans use nominal durations"),
+        (["--durations", "learned", "--worker-model", "no.json"], "--worker-model: no.json"),
     ],
 )
 def test_bad_options_are_refused(station_file: Path, arguments: list[str], message: str) -> None:

@@ -88,7 +88,15 @@ class AgentDocument(BaseModel):
 
     prior: PriorDocument
     objects: dict[str, ObjectDocument]
+    within_sums: tuple[float, float, float]  # the objects' centred sums: rr, hh, hr
     reference: ReferenceDocument
+
+    @field_validator("within_sums")
+    @classmethod
+    def _finite_sums(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+        for number in value:
+            _finite(number)
+        return value
 
 
 class WorkerDocument(BaseModel):

@@ -158,6 +158,8 @@ class AgentDurations:
         self._bias_var = log_variance(prior.bias_cv)
         self._objects: dict[str, _ObjectStats] = {}
         self._kept = 0
+        self._seen: list[_ObjectStats] = []  # the objects with picks kept, as they came
+        self._within = (0.0, 0.0, 0.0)  # all objects' centred sums: rr, hh, hr
         self._pooled: _Pooled | None = None  # cache, None when a pick came since
         # the outlier reference: each object's mean ratio, the speed for the others, drift
         self._reference_ratios: dict[str, float] = {}
@@ -257,7 +259,17 @@ class AgentDurations:
             self._merge(self._objects[names[i]], batch)
 
     def _merge(self, stats: _ObjectStats, batch: _Batch) -> None:
+        first = stats.n == 0
+        before = (stats.c_rr, stats.c_hh, stats.c_hr)
         stats.merge(batch)
+        if first:  # in the objects' order, whatever order their first picks kept came in
+            self._seen = [s for s in self._objects.values() if s.n]
+        c_rr, c_hh, c_hr = self._within
+        self._within = (
+            c_rr + stats.c_rr - before[0],
+            c_hh + stats.c_hh - before[1],
+            c_hr + stats.c_hr - before[2],
+        )
         self._kept += batch.n
         self._pooled = None
 
@@ -292,6 +304,7 @@ class AgentDurations:
                 }
                 for o, s in self._objects.items()
             },
+            "within_sums": list(self._within),
             "reference": {
                 "speed": self._reference_speed,
                 "drift": self._reference_beta,
@@ -310,6 +323,9 @@ class AgentDurations:
             stats.c_rr, stats.c_hh = data["log_ratio_sum_squares"], data["hours_sum_squares"]
             stats.c_hr = data["cross_sum"]
         self._kept = sum(s.n for s in self._objects.values())
+        self._seen = [s for s in self._objects.values() if s.n]
+        c_rr, c_hh, c_hr = state["within_sums"]
+        self._within = (c_rr, c_hh, c_hr)
         reference = state["reference"]
         self._reference_speed, self._reference_beta = reference["speed"], reference["drift"]
         self._reference_ratios = dict(reference["ratios"])
@@ -336,17 +352,15 @@ class AgentDurations:
     def _pool(self) -> _Pooled:
         """Speed, drift and spread from the sufficient statistics (one pass over objects)."""
         p = self.prior
-        seen = [s for s in self._objects.values() if s.n]
-        c_rr = sum(s.c_rr for s in seen)
+        seen = self._seen
         prior_sum = p.noise_weight * log_variance(p.noise_cv)
         dof = p.noise_weight + self._kept - len(seen)
+        c_rr, c_hh, c_hr = self._within
         log_var = (prior_sum + c_rr) / dof
         beta = 0.0
-        if p.drift:
-            c_hh, c_hr = sum(s.c_hh for s in seen), sum(s.c_hr for s in seen)
-            if c_hh > 0:
-                beta = c_hr / (c_hh + log_var / p.drift_sd**2)
-                log_var = (prior_sum + max(c_rr - 2 * beta * c_hr + beta**2 * c_hh, 0.0)) / dof
+        if p.drift and c_hh > 0:
+            beta = c_hr / (c_hh + log_var / p.drift_sd**2)
+            log_var = (prior_sum + max(c_rr - 2 * beta * c_hr + beta**2 * c_hh, 0.0)) / dof
         own = [(s.n, s.mean_r - beta * s.mean_h + log_var / 2) for s in seen]
         bias_var = self._objects_spread(own, log_var)
         theta, theta_var = self._speed(own, bias_var, log_var)
@@ -354,16 +368,20 @@ class AgentDurations:
 
     def _objects_spread(self, own: list[tuple[int, float]], log_var: float) -> float:
         """``tau^2``, how far the objects' log mean ratios spread beyond their own noise:
-        DerSimonian and Laird's estimate (each object weighted by its picks, so that an
-        object picked once weighs little), with the prior worth `BIAS_WEIGHT` objects."""
+        DerSimonian and Laird's estimate (each object weighted by its picks, ``n / sigma^2``,
+        so that an object picked once weighs little), with the prior worth `BIAS_WEIGHT`
+        objects."""
         prior = self._bias_var
         if len(own) < 2:
             return prior
-        weights = [n / log_var for n, _ in own]
-        total = sum(weights)
-        centre = sum(w * y for w, (_, y) in zip(weights, own, strict=True)) / total
-        q = sum(w * (y - centre) ** 2 for w, (_, y) in zip(weights, own, strict=True))
-        scale = total - sum(w * w for w in weights) / total
+        total = sum_y = sum_yy = sum_nn = 0.0
+        for n, y in own:
+            total += n
+            sum_y += n * y
+            sum_yy += n * y * y
+            sum_nn += n * n
+        q = (sum_yy - sum_y * sum_y / total) / log_var  # sum of w (y - weighted mean)^2
+        scale = (total - sum_nn / total) / log_var  # sum of w - sum of w^2 / sum of w
         estimate = max(q - (len(own) - 1), 0.0) / scale
         dof = len(own) - 1
         return max((BIAS_WEIGHT * prior + dof * estimate) / (BIAS_WEIGHT + dof), MIN_BIAS_VAR)

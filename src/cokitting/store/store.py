@@ -393,10 +393,10 @@ class RunStore:
         )
         if before_run is not None:
             query = query.where(RunRow.id < before_run)
-        rows = []
+        rows: Sequence[Any] = []
         if self._has_workers:
-            with Session(self.engine) as session:
-                rows = [tuple(row) for row in session.execute(query)]
+            with self.engine.connect() as connection:  # rows as tuples: no ORM per row
+                rows = connection.execute(query).all()
         columns = list(zip(*rows, strict=True)) if rows else [()] * 6
         return WorkerPicks(
             runs=tuple(columns[0]),
