@@ -393,7 +393,8 @@ def study(station: Station, workers: int) -> None:
     result = worker_study(station, workers=workers)
     seconds = time.perf_counter() - started
     print(
-        f"`cokit study worker`: {len(result.profiles)} profiles × {SEEDS} shifts of "
+        f"`cokit study worker`: {len(result.profiles)} profiles × "
+        f"{len(result.shifts) // len(result.profiles)} shifts of "
         f"{result.kits} kits × {len(result.variants)} variants, {len(result.runs)} runs on "
         f"{workers} cores in {seconds:.0f} s. Against offline-nominal; Δ on the nominal "
         "bounds; the error of the online-learned plans' D^h after 30 kits.\n"

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -266,6 +268,23 @@ def study_alpha_command(
     out.print(f"{study.solves} schedules in {seconds:.1f} s; report: {page}; data: {data}")
 
 
+@contextmanager
+def _stops_as_a_study(url: str | None) -> Iterator[None]:
+    """Ctrl-C ends a study with 130, a worker process that died with 1; the store (at
+    ``url``) keeps every run as far as it went, the runs under way marked so."""
+    from cokitting.cli.console import err
+
+    try:
+        yield
+    except KeyboardInterrupt:
+        kept = "" if url is None else f"; {url} keeps every run as far as it went"
+        err.print(f"interrupted{kept}")
+        raise typer.Exit(130) from None
+    except BrokenProcessPool:
+        kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
+        fail(f"a worker process died (killed, or out of memory){kept}", status=1)
+
+
 @study_app.command("experiment", cls=old_spellings({"--out": "--out-dir"}))
 def study_experiment_command(
     station_file: StationArgument = None,
@@ -287,7 +306,7 @@ def study_experiment_command(
 ) -> None:
     """The experiment of thesis 5.3: online vs offline vs human-only, Figs. 5.9 and 5.10.
     With learned durations, each cycle's plans learn from its own picks, from nominal."""
-    from cokitting.cli.console import err, out, print_wide, progress_bar
+    from cokitting.cli.console import out, print_wide, progress_bar
     from cokitting.report import experiment_report
     from cokitting.simulation.experiment import VARIANTS
     from cokitting.simulation.experiment import experiment as run_experiment
@@ -297,25 +316,17 @@ def study_experiment_command(
         url = None if store is None else store.url  # checked here; each worker writes to it
     started = time.perf_counter()
     label = f"experiment: {cycles} cycles × {len(VARIANTS)} variants"
-    try:
-        with progress_bar(label, transient=False) as progress:
-            result = run_experiment(
-                station,
-                cycles=cycles,
-                min_objects=objects,
-                seed=seed,
-                workers=workers,
-                progress=progress,
-                store=url,
-                durations=durations,
-            )
-    except KeyboardInterrupt:
-        kept = "" if url is None else f"; {url} keeps every run as far as it went"
-        err.print(f"interrupted{kept}")
-        raise typer.Exit(130) from None
-    except BrokenProcessPool:
-        kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
-        fail(f"a worker process died (killed, or out of memory){kept}", status=1)
+    with _stops_as_a_study(url), progress_bar(label, transient=False) as progress:
+        result = run_experiment(
+            station,
+            cycles=cycles,
+            min_objects=objects,
+            seed=seed,
+            workers=workers,
+            progress=progress,
+            store=url,
+            durations=durations,
+        )
     seconds = time.perf_counter() - started
     run_ids = {(r.cycle, r.variant): r.run_id for r in result.runs if r.run_id is not None}
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -383,7 +394,7 @@ def study_worker_command(
     online and offline, for each simulated worker profile."""
     import json
 
-    from cokitting.cli.console import err, out, print_wide, progress_bar
+    from cokitting.cli.console import out, print_wide, progress_bar
     from cokitting.report import worker_report
     from cokitting.simulation.worker_study import PROFILES, VARIANTS, worker_study
     from cokitting.station.profiles import HUMAN_PROFILES
@@ -397,25 +408,17 @@ def study_worker_command(
         url = None if store is None else store.url
     started = time.perf_counter()
     label = f"worker study: {len(profiles)} profiles × {seeds} seeds × {len(VARIANTS)} variants"
-    try:
-        with progress_bar(label, transient=False) as progress:
-            study = worker_study(
-                station,
-                profiles=profiles,
-                kits=kits,
-                seeds=seeds,
-                seed=seed,
-                workers=workers,
-                progress=progress,
-                store=url,
-            )
-    except KeyboardInterrupt:
-        kept = "" if url is None else f"; {url} keeps every run as far as it went"
-        err.print(f"interrupted{kept}")
-        raise typer.Exit(130) from None
-    except BrokenProcessPool:
-        kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
-        fail(f"a worker process died (killed, or out of memory){kept}", status=1)
+    with _stops_as_a_study(url), progress_bar(label, transient=False) as progress:
+        study = worker_study(
+            station,
+            profiles=profiles,
+            kits=kits,
+            seeds=seeds,
+            seed=seed,
+            workers=workers,
+            progress=progress,
+            store=url,
+        )
     seconds = time.perf_counter() - started
     run_ids = {(r.cycle, r.variant): r.run_id for r in study.runs if r.run_id is not None}
     out_dir.mkdir(parents=True, exist_ok=True)
