@@ -10,6 +10,7 @@ from cokitting.execution import Distribution, Mode, SolverPlanner, run_violation
 from cokitting.model import Agent, Instance, Schedule
 from cokitting.simulation.experiment import VARIANTS, cycle_orders, experiment
 from cokitting.station import Duration, default_station
+from cokitting.station.profiles import HumanProfile
 from cokitting.store import ExperimentTag, RunStatus, RunStore
 
 
@@ -109,7 +110,7 @@ def test_with_no_variability_offline_kits_take_what_their_first_plans_said() -> 
     exact = station.model_copy(
         update={
             "simulation": station.simulation.model_copy(
-                update={"human": fixed, "box_change": fixed}
+                update={"human": HumanProfile(distribution=Distribution.FIXED), "box_change": fixed}
             )
         }
     )

@@ -5,7 +5,16 @@ through a `Recorder` (`records`), and `metrics` computes the indices of section 
 the kits it executed.
 """
 
-from cokitting.execution.durations import Distribution, DurationModel, ceil_ms
+from cokitting.execution.durations import (
+    Distribution,
+    DurationEstimates,
+    DurationModel,
+    Lognormal,
+    NominalDurations,
+    PlanDurations,
+    ceil_ms,
+    log_variance,
+)
 from cokitting.execution.events import (
     ChangeBox,
     Command,
@@ -67,6 +76,7 @@ __all__ = [
     "ChangeBox",
     "Command",
     "Distribution",
+    "DurationEstimates",
     "DurationModel",
     "Event",
     "EventKind",
@@ -88,9 +98,12 @@ __all__ = [
     "KitStart",
     "KitStarted",
     "KitStartedNote",
+    "Lognormal",
     "MemoryRecorder",
     "Mode",
+    "NominalDurations",
     "PickDoneNote",
+    "PlanDurations",
     "PlanRecord",
     "Planner",
     "Record",
@@ -112,6 +125,7 @@ __all__ = [
     "crosses",
     "default_planner",
     "kit_violations",
+    "log_variance",
     "replay",
     "run_violations",
 ]
