@@ -17,6 +17,8 @@ from cokitting.cell.link import (
     RobotAccepted,
     RobotBusyError,
     RobotFinished,
+    RobotForgot,
+    RobotHolding,
     RobotRefused,
 )
 from cokitting.cell.protocol import RobotState
@@ -144,21 +146,146 @@ def test_a_pick_asked_while_the_link_is_down_is_sent_when_it_comes_back(
     run(scenario())
 
 
-def test_a_controller_restarted_mid_pick_gets_the_pick_again(
+def test_a_controller_restarted_mid_pick_is_never_sent_the_pick_again(
     run: Any, reachable: dict[str, Reachable], fast_timing: DriverTiming
 ) -> None:
+    """It took the pick and forgot it: the robot may have made part of it, so whether the
+    object is in the box is the supervisor's to say, and the pick is not made twice."""
+
     async def scenario() -> None:
         sim, driver = await connected(reachable, fast_timing, time_scale=0.5)
         host, port = driver.host, driver.port
         job = driver.pick("3")
         await next_of(driver, RobotAccepted)
-        await sim.close()
+        await sim.close()  # the controller restarts mid-pick
         await next_of(driver, LinkDown)
         sim = RobotSimulator(reachable, home_x=1.6, time_scale=0.01, status_period=0.02)
         await sim.start(host, port)
         await next_of(driver, LinkUp)
+        forgot = await next_of(driver, RobotForgot, RobotFinished, RobotRefused)
+        assert isinstance(forgot, RobotForgot) and (forgot.job, forgot.object) == (job, "3")
+        assert "restarted" in forgot.reason
+        assert driver.pending is None
+        await asyncio.sleep(0.2)
+        assert sim.picks_started == 0  # never sent again
+        assert driver.connected and driver.stats.connections == 2  # the link stays up
+        again = driver.pick("12")  # and the next pick goes as usual
+        assert again > job
+        assert await next_of(driver, RobotFinished) == RobotFinished(again, "12")
+        await shut(sim, driver)
+
+    run(scenario())
+
+
+def test_an_adopted_pick_the_restarted_controller_forgot_is_not_sent_again(
+    run: Any, reachable: dict[str, Reachable], fast_timing: DriverTiming
+) -> None:
+    """Both restarted: the coordinator (which knows from the store the pick was taken) and
+    the controller (which knows nothing)."""
+
+    async def scenario() -> None:
+        sim = RobotSimulator(reachable, home_x=1.6, time_scale=0.02, status_period=0.02)
+        driver = RobotDriver(*await sim.start(), timing=fast_timing)
+        driver.adopt(4, "28", accepted=True)
+        driver.start()
+        forgot = await next_of(driver, RobotForgot, RobotFinished)
+        assert isinstance(forgot, RobotForgot) and forgot.job == 4
+        assert sim.picks_started == 0
+        await shut(sim, driver)
+
+    run(scenario())
+
+
+async def scripted_controller(
+    sessions: list[dict[str, list[str]]],
+) -> tuple[asyncio.Server, tuple[str, int], list[list[str]]]:
+    """A controller that answers, on its n-th connection, each line it gets by the lines
+    ``sessions[n]`` gives for that line's keyword (a keyword not given: no answer); the
+    lines it got, per connection, are kept."""
+    got: list[list[str]] = []
+
+    async def serve(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        answers = sessions[min(len(got), len(sessions) - 1)]
+        lines: list[str] = []
+        got.append(lines)
+        while line := (await reader.readline()).decode().strip():
+            lines.append(line)
+            for reply in answers.get(line.split(" ")[0], []):
+                writer.write(reply.format(*line.split(" ")[1:]).encode() + b"\n")
+            await writer.drain()
+        writer.close()
+
+    server = await asyncio.start_server(serve, "127.0.0.1", 0)
+    return server, server.sockets[0].getsockname()[:2], got
+
+
+def test_the_answer_to_a_resend_is_taken_like_any_answer(
+    run: Any, fast_timing: DriverTiming
+) -> None:
+    """A PICK left unanswered brings the link down; the controller never took it (its job
+    is lower, and it did not restart), so it is sent again, and its refusal then counts."""
+    hello = ["HELLO 2 scripted", "STATUS DONE 3 12 1.6 0 5"]
+
+    async def scenario() -> None:
+        server, address, got = await scripted_controller(
+            [
+                {"HELLO": hello, "PING": ["PONG {0}"]},  # it never answers the PICK
+                {"HELLO": hello, "PING": ["PONG {0}"], "PICK": ["REFUSED {0} UNKNOWN_OBJECT"]},
+            ]
+        )
+        driver = RobotDriver(*address, timing=fast_timing)
+        driver.start()
+        await next_of(driver, LinkUp)
+        job = driver.pick("28")
+        down = await next_of(driver, LinkDown)
+        assert "no answer to PICK" in down.reason
+        await next_of(driver, LinkUp)
+        refused = await next_of(driver, RobotRefused, RobotFinished, RobotForgot)
+        assert refused == RobotRefused(job, "28", "UNKNOWN_OBJECT")
+        assert f"PICK {job} 28" in got[1]  # the resend, with its job number
+        assert driver.pending is None
+        await driver.close()
+        server.close()
+
+    run(scenario())
+
+
+def test_a_controller_of_version_1_is_spoken_to_in_version_1(
+    run: Any, reachable: dict[str, Reachable], fast_timing: DriverTiming
+) -> None:
+    async def scenario() -> None:
+        sim = RobotSimulator(
+            reachable, home_x=1.6, time_scale=0.02, status_period=0.02, versions=(1,)
+        )
+        driver = RobotDriver(*await sim.start(), timing=fast_timing)
+        driver.start()
+        up = await next_of(driver, LinkUp)
+        assert up.version == 1 and driver.version == 1 and not driver.holds
+        job = driver.pick("12")
+        assert await next_of(driver, RobotFinished) == RobotFinished(job, "12")
+        assert sim.held == [] and driver.stats.refused == 0
+        await shut(sim, driver)
+
+    run(scenario())
+
+
+def test_the_robot_holds_above_the_box_until_it_may_place(
+    run: Any, reachable: dict[str, Reachable], fast_timing: DriverTiming
+) -> None:
+    async def scenario() -> None:
+        sim, driver = await connected(reachable, fast_timing, time_scale=0.02)
+        assert driver.version == 2 and driver.holds
+        job = driver.pick("3", place=False)  # the box is not changed yet
+        assert await next_of(driver, RobotHolding, RobotFinished) == RobotHolding(job, "3")
+        assert sim.state == RobotState.HOLDING
+        await asyncio.sleep(0.1)
+        assert sim.state == RobotState.HOLDING and job not in sim.placed_at  # it waits
+        driver.place()
         assert await next_of(driver, RobotFinished) == RobotFinished(job, "3")
-        assert sim.picks_started == 1
+        assert sim.held == [job] and job in sim.placed_at
+        quick = driver.pick("12")  # the box is ready: no hold
+        assert await next_of(driver, RobotFinished, RobotHolding) == RobotFinished(quick, "12")
+        assert sim.held == [job]
         await shut(sim, driver)
 
     run(scenario())
@@ -347,11 +474,11 @@ def test_a_status_before_the_greeting_is_refused_and_the_handshake_goes_on(
 ) -> None:
     async def scenario() -> None:
         server, address = await fake_controller(
-            "STATUS IDLE 0 - 1.6 0 0", "HELLO 1 eager", "STATUS IDLE 0 - 1.6 0 0"
+            "STATUS IDLE 0 - 1.6 0 0", "HELLO 2 eager", "STATUS IDLE 0 - 1.6 0 0"
         )
         driver = RobotDriver(*address, timing=fast_timing)
         driver.start()
-        assert await next_of(driver, LinkUp) == LinkUp("eager")
+        assert await next_of(driver, LinkUp) == LinkUp("eager", 2)
         assert driver.stats.refused == 1
         await driver.close()
         server.close()
@@ -363,12 +490,12 @@ def test_a_controller_of_another_version_says_why_the_link_is_not_up(
     run: Any, fast_timing: DriverTiming
 ) -> None:
     async def scenario() -> None:
-        server, address = await fake_controller("HELLO 2 future", "STATUS IDLE 0 - 1.6 0 0")
+        server, address = await fake_controller("HELLO 3 future", "STATUS IDLE 0 - 1.6 0 0")
         driver = RobotDriver(*address, timing=fast_timing)
         driver.start()
         while "version" not in driver.stats.problem:
             await asyncio.sleep(0.01)
-        assert "version 2, not 1" in driver.stats.problem
+        assert "version 3, not 2 or 1" in driver.stats.problem
         assert not driver.connected and driver.stats.connections == 0
         await driver.close()
         server.close()

@@ -46,11 +46,11 @@ class RawClient:
             ):
                 return message
 
-    async def hello(self) -> Status:
-        await self.send("HELLO 1")
+    async def hello(self, version: int = 1) -> Status:
+        await self.send(f"HELLO {version}")
         welcome = await self.receive()
         assert isinstance(welcome, Welcome)
-        assert welcome.version == 1
+        assert welcome.version == version
         first = await self.receive()
         assert isinstance(first, Status)
         return first
@@ -128,11 +128,61 @@ def test_bad_lines_get_an_error_and_move_nothing(run: Any, reachable: dict[str, 
     run(scenario())
 
 
+def test_in_version_2_the_robot_holds_above_the_box_until_place(
+    run: Any, reachable: dict[str, Reachable]
+) -> None:
+    async def scenario() -> None:
+        sim = RobotSimulator(reachable, home_x=1.6, time_scale=0.02, status_period=0.02)
+        client = await RawClient.connect(await sim.start())
+        await client.hello(2)
+        await client.send("PICK 1 12")
+        assert await client.until(Accepted) == Accepted(job=1, object="12")
+        holding = await client.until(Status, state=RobotState.HOLDING)
+        assert (holding.job, holding.object, holding.x) == (1, "12", 1.6)  # at the box
+        await client.send("PLACE 7")  # not its job: changes nothing
+        await asyncio.sleep(0.1)
+        assert sim.state == RobotState.HOLDING and sim.held == [1]
+        await client.send("PLACE 1")
+        done = await client.until(Status, state=RobotState.DONE)
+        assert done.job == 1 and 1 in sim.placed_at
+        await client.send("PICK 2 3")
+        await client.send("PLACE 2")  # the box is ready when the pick goes: no hold
+        await client.until(Status, state=RobotState.DONE, job=2)
+        assert sim.held == [1]
+        client.close()
+        await sim.close()
+
+    run(scenario())
+
+
+def test_a_version_1_controller_refuses_place_and_never_holds(
+    run: Any, reachable: dict[str, Reachable]
+) -> None:
+    async def scenario() -> None:
+        sim = RobotSimulator(reachable, 1.6, time_scale=0.02, status_period=0.02, versions=(1,))
+        address = await sim.start()
+        client = await RawClient.connect(address)
+        await client.send("HELLO 2")
+        assert await client.until(Error) == Error(reason="VERSION")
+        client.close()
+        client = await RawClient.connect(address)
+        await client.hello(1)
+        await client.send("PLACE 1")
+        assert await client.until(Error) == Error(reason="BAD_LINE")
+        await client.send("PICK 1 12")
+        await client.until(Status, state=RobotState.DONE, job=1)
+        assert sim.held == []
+        client.close()
+        await sim.close()
+
+    run(scenario())
+
+
 def test_another_version_is_turned_away(run: Any, reachable: dict[str, Reachable]) -> None:
     async def scenario() -> None:
         sim = RobotSimulator(reachable, home_x=1.6)
         client = await RawClient.connect(await sim.start())
-        await client.send("HELLO 2")
+        await client.send("HELLO 3")
         assert await client.until(Error) == Error(reason="VERSION")
         assert await client.reader.readline() == b""  # and the connection is closed
         await sim.close()

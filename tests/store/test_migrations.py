@@ -114,6 +114,7 @@ def test_postgresql_upgrades_a_store_of_schema_1(postgres_url: str) -> None:
     engine = create_engine(postgres_url)
     with engine.begin() as connection:
         connection.execute(text("ALTER TABLE events DROP COLUMN source, DROP COLUMN data"))
+        connection.execute(text("ALTER TABLE runs DROP COLUMN lease"))
         connection.execute(text("DROP TABLE schema_version"))
     engine.dispose()
     with RunStore(postgres_url, mode=OpenMode.READ) as reader:
@@ -122,3 +123,4 @@ def test_postgresql_upgrades_a_store_of_schema_1(postgres_url: str) -> None:
     with RunStore(postgres_url) as store:
         assert store.version == SCHEMA_VERSION
     assert {"source", "data"} <= set(columns(postgres_url, "events"))
+    assert "lease" in columns(postgres_url, "runs")

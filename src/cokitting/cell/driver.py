@@ -2,11 +2,19 @@
 
 It keeps the link up (heartbeats, a watchdog, reconnection with back-off), validates every
 line the controller sends, and turns the controller's reports into events for the
-coordinator (`link`): the robot accepted or finished a pick, the flange moved, the worker
-pressed the button, the link went up or down. A malformed or unexpected line is logged and
-refused: it changes nothing and never makes the robot move. The only line that moves the
-robot is a `PickCommand`, sent when the coordinator asks for a pick (and sent again, with
-the same job number, after a reconnection if the controller never got it).
+coordinator (`link`): the robot accepted or finished a pick, holds above the box, the
+flange moved, the worker pressed the button, the link went up or down. A malformed or
+unexpected line is logged and refused: it changes nothing and never makes the robot move.
+The lines that move the robot are a `PickCommand`, sent when the coordinator asks for a
+pick (and sent again, with the same job number, after a reconnection if the controller
+never got it), and, in version 2, a `PlaceCommand` once the box is ready.
+
+A pick the controller took and then no longer knows (it restarted mid-pick) is never sent
+again: the robot may have made part of it. It is reported (`RobotForgot`) for the
+supervisor to say whether the object reached the box (docs/robot-protocol.md, *Restarts*).
+
+The driver speaks the newest version first (``HELLO 2``); a controller that answers
+``ERROR VERSION`` is spoken to in the next older one, at once.
 """
 
 from __future__ import annotations
@@ -25,20 +33,22 @@ from cokitting.cell.link import (
     LinkEvent,
     LinkStats,
     LinkUp,
-    RefusedLine,
     RobotAccepted,
     RobotBusyError,
     RobotFinished,
+    RobotForgot,
+    RobotHolding,
     RobotRefused,
 )
 from cokitting.cell.protocol import (
-    VERSION,
+    VERSIONS,
     Accepted,
     ControllerMessage,
     Error,
     Hello,
     PickCommand,
     Ping,
+    PlaceCommand,
     Pong,
     ProtocolError,
     Refusal,
@@ -70,14 +80,23 @@ class DriverTiming:
 
 @dataclass
 class PendingPick:
+    """A pick asked for and not finished; ``place``: the box is ready for its object."""
+
     job: int
     object: str
     sent: bool = False
     accepted: bool = False
+    place: bool = True
+    holding: bool = False  # the controller reported it holding above the box
+    place_sent_at: float | None = None
 
 
 class LinkLostError(Exception):
     """The connection is to be dropped and made again."""
+
+
+class _OlderVersionError(LinkLostError):
+    """The controller speaks an older version: connect again at once, in that one."""
 
 
 class RobotDriver:
@@ -93,6 +112,9 @@ class RobotDriver:
         self.status: Status | None = None
         self.controller: str | None = None
         self._pending: PendingPick | None = None
+        self._versions = VERSIONS  # to try, the first one first
+        self.version = 0  # the session's protocol version; 0 while the link is down
+        self._reported_job: int | None = None  # the last job the controller reported
         self._last_job = 0
         self._last_finished = 0
         self._presses: int | None = None
@@ -136,10 +158,16 @@ class RobotDriver:
         """The pick asked for and not finished yet."""
         return self._pending
 
-    def pick(self, object_id: str) -> int:
+    @property
+    def holds(self) -> bool:
+        """The controller waits above the box until `place` (a version 2 session)."""
+        return self._ready and self.version >= 2
+
+    def pick(self, object_id: str, *, place: bool = True) -> int:
         """Ask the robot to pick ``object_id``; the job number is returned at once.
 
-        The pick is sent now if the link is up, otherwise as soon as it is.
+        The pick is sent now if the link is up, otherwise as soon as it is; ``place``: the
+        box is ready for the object (else the robot holds above it until `place`).
         """
         if self._pending is not None:
             raise RobotBusyError(
@@ -149,17 +177,33 @@ class RobotDriver:
         if not valid_object_id(object_id):
             raise ValueError(f"object id {object_id!r} cannot be sent to the robot")
         self._last_job += 1
-        self._pending = PendingPick(self._last_job, object_id)
+        self._pending = PendingPick(self._last_job, object_id, place=place)
         if self._ready:
             self._send_pick()
         return self._pending.job
 
-    def adopt(self, job: int, object_id: str) -> None:
-        """Take over a pick asked for before a restart, so that its end is reported."""
+    def place(self) -> None:
+        """The box is ready: the pending pick's object may go in."""
+        pending = self._pending
+        if pending is not None and not pending.place:
+            pending.place = True
+            if pending.sent and self._ready:
+                self._send_place()
+
+    def adopt(
+        self, job: int, object_id: str, *, accepted: bool = False, place: bool = True
+    ) -> None:
+        """Take over a pick asked for before a restart, so that its end is reported;
+        ``accepted``: the controller had taken it."""
         if self._pending is not None:
             raise RobotBusyError(f"job {self._pending.job} is already pending")
-        self._pending = PendingPick(job, object_id, sent=True)
+        self._pending = PendingPick(job, object_id, sent=True, accepted=accepted, place=place)
         self._last_job = max(self._last_job, job)
+
+    def forget(self) -> None:
+        """Stop waiting for the pending pick (the supervisor said how it ended)."""
+        self._pending = None
+        self._pick_sent_at = None
 
     # The connection.
 
@@ -178,8 +222,11 @@ class RobotDriver:
                 delay = min(delay * 2, self.timing.reconnect_max)
                 continue
             self._writer = writer
+            fallback = False
             try:
                 await self._session(reader, writer)
+            except _OlderVersionError as exc:
+                reason, fallback = str(exc), True
             except LinkLostError as exc:
                 reason = str(exc)
             except (ConnectionError, OSError) as exc:
@@ -187,6 +234,7 @@ class RobotDriver:
             finally:
                 was_ready = self._ready
                 self._ready = False
+                self.version = 0
                 self._close_writer()
             if was_ready:
                 self._trouble(f"link down: {reason}")
@@ -194,25 +242,37 @@ class RobotDriver:
                 delay = self.timing.reconnect_min
             else:
                 self._trouble(f"handshake failed: {reason}")
+            if fallback:
+                continue  # at once, in the older version
+            self._versions = VERSIONS
             await asyncio.sleep(delay)
             delay = min(delay * 2, self.timing.reconnect_max)
 
     async def _session(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        send_line(writer, Hello(version=VERSION).encode())
-        first = await self._handshake(reader)
+        version = self._versions[0]
+        send_line(writer, Hello(version=version).encode())
+        first = await self._handshake(reader, version)
+        restarted = self._restarted(first)
         self._synchronise(first)
-        self.stats.connections += 1
-        self.stats.problem = ""
+        self.version = version
+        self.stats.connected()
         self._ready = True
         self._last_pong = asyncio.get_running_loop().time()
         self._pick_sent_at = None
-        log.info("robot link up: %s", self.controller)
-        await self.events.put(LinkUp(self.controller or "?"))
+        log.info("robot link up: %s, protocol version %d", self.controller, version)
+        await self.events.put(LinkUp(self.controller or "?", version))
         pending = self._pending
         if pending is not None and pending.sent and first.job > pending.job:
             await self._lost(pending, first.job)
-        elif pending is not None and (not pending.sent or first.job < pending.job):
+        elif pending is not None and pending.sent and first.job < pending.job:
+            if pending.accepted or restarted:
+                await self._forgot(pending, first)
+            else:
+                self._send_pick()  # it never got it
+        elif pending is not None and not pending.sent:
             self._send_pick()
+        elif pending is not None and pending.place and first.state != RobotState.DONE:
+            self._send_place()  # it may have been lost with the connection
         await self._on_status(first)
         heartbeat = asyncio.create_task(self._heartbeat(writer))
         try:
@@ -225,27 +285,40 @@ class RobotDriver:
             with contextlib.suppress(asyncio.CancelledError):
                 await heartbeat
 
-    async def _handshake(self, reader: asyncio.StreamReader) -> Status:
+    async def _handshake(self, reader: asyncio.StreamReader, version: int) -> Status:
         """Wait for the controller's `Welcome`, then return its first `Status`; lines
         before the `Welcome` are refused, and all of it must come within the connect
-        timeout."""
+        timeout. A controller of an older version is tried again in its version."""
         limit = self.timing.connect_timeout
         try:
             async with asyncio.timeout(limit):
                 while True:
-                    welcome = await self._next_message(reader, limit)
+                    welcome = await self._next_message(reader, limit, version)
+                    older = [v for v in VERSIONS if v < version]
+                    if isinstance(welcome, Error) and welcome.reason == "VERSION" and older:
+                        self._versions = tuple(older)
+                        raise _OlderVersionError(
+                            f"controller does not speak version {version}: "
+                            f"trying version {older[0]}"
+                        )
                     if isinstance(welcome, Error):
                         raise LinkLostError(f"controller refused the handshake: {welcome.reason}")
                     if isinstance(welcome, Welcome):
                         break
-                    self._refuse(welcome.encode(), f"expected HELLO {VERSION} first")
-                if welcome.version != VERSION:
+                    self._refuse(welcome.encode(), f"expected HELLO {version} first")
+                if welcome.version != version:
+                    if welcome.version in older:
+                        self._versions = (welcome.version,)
+                        raise _OlderVersionError(
+                            f"controller answered in version {welcome.version}: trying it"
+                        )
                     raise LinkLostError(
-                        f"controller speaks version {welcome.version}, not {VERSION}"
+                        f"controller speaks version {welcome.version}, not "
+                        f"{' or '.join(map(str, VERSIONS))}"
                     )
                 self.controller = welcome.name
                 while True:
-                    first = await self._next_message(reader, limit)
+                    first = await self._next_message(reader, limit, version)
                     if isinstance(first, Status):
                         return first
                     self._refuse(first.encode(), "expected the first STATUS")
@@ -253,7 +326,7 @@ class RobotDriver:
             raise LinkLostError(f"no HELLO and STATUS within {limit:g} s") from None
 
     async def _next_message(
-        self, reader: asyncio.StreamReader, timeout: float
+        self, reader: asyncio.StreamReader, timeout: float, version: int | None = None
     ) -> ControllerMessage:
         """The next valid line; invalid ones are refused and do not count as an answer."""
         loop = asyncio.get_running_loop()
@@ -270,7 +343,7 @@ class RobotDriver:
             if raw is None:
                 raise LinkLostError("controller closed the connection")
             try:
-                return parse_controller(raw)
+                return parse_controller(raw, version or self.version)
             except ProtocolError as exc:
                 self._refuse(exc.line, exc.reason)
 
@@ -298,6 +371,13 @@ class RobotDriver:
             self._writer = None
 
     # What the controller says.
+
+    def _restarted(self, first: Status) -> bool:
+        """The controller restarted since it last reported: its job or its button counter
+        went back."""
+        if self._reported_job is not None and first.job < self._reported_job:
+            return True
+        return self._presses is not None and first.presses < self._presses
 
     def _synchronise(self, status: Status) -> None:
         """Take the controller's job numbering and button counter from its first status.
@@ -341,15 +421,18 @@ class RobotDriver:
                 return
             if not pending.accepted:
                 await self._accepted(pending)
+            if status.state == RobotState.HOLDING:
+                await self._holding(pending)
             if status.state == RobotState.DONE:
                 self._pending = None
                 self._last_finished = pending.job
                 log.debug("robot done: job %d, object %s", pending.job, pending.object)
                 await self.events.put(RobotFinished(pending.job, pending.object))
-        elif status.state == RobotState.PICKING:
+        elif status.state in (RobotState.PICKING, RobotState.HOLDING):
             self._refuse(status.encode(), f"job {status.job} is not the pick under way")
             return
         self.status = status
+        self._reported_job = status.job
         if self._x is None or abs(status.x - self._x) >= X_RESOLUTION:
             self._x = status.x
             await self.events.put(FlangeMoved(status.x))
@@ -364,6 +447,7 @@ class RobotDriver:
             if message.job > self._last_finished or pending is not None:
                 self._refuse(message.encode(), "no such pick is pending")
             return
+        self._pick_sent_at = None  # answered, also when it answers a resend
         if not pending.accepted:
             await self._accepted(pending)
 
@@ -372,6 +456,24 @@ class RobotDriver:
         self._pick_sent_at = None
         log.debug("robot picking: job %d, object %s", pending.job, pending.object)
         await self.events.put(RobotAccepted(pending.job, pending.object))
+
+    async def _holding(self, pending: PendingPick) -> None:
+        """The robot waits above the box: said once; a PLACE it should have had is sent
+        again (it may have been lost with a connection)."""
+        if not pending.holding:
+            pending.holding = True
+            await self.events.put(RobotHolding(pending.job, pending.object))
+        now = asyncio.get_running_loop().time()
+        last = pending.place_sent_at
+        if pending.place and (last is None or now - last >= self.timing.retry):
+            self._send_place()
+
+    async def _forgot(self, pending: PendingPick, status: Status) -> None:
+        """The controller took the pick and no longer knows it: never sent again."""
+        self._pending = None
+        reason = f"the controller restarted: it reports job {status.job}, not job {pending.job}"
+        log.error("robot: job %d (%s) forgotten: %s", pending.job, pending.object, reason)
+        await self.events.put(RobotForgot(pending.job, pending.object, reason))
 
     async def _on_refused(self, message: Refused) -> None:
         pending = self._pending
@@ -404,25 +506,34 @@ class RobotDriver:
             self._send_pick()
 
     def _send_pick(self) -> None:
-        assert self._pending is not None
+        """Send the pending pick, and (version 2) its PLACE when the box is ready."""
+        pending = self._pending
+        assert pending is not None
         if self._writer is not None:
-            line = PickCommand(job=self._pending.job, object=self._pending.object).encode()
+            line = PickCommand(job=pending.job, object=pending.object).encode()
             log.debug("robot: %s", line)
             send_line(self._writer, line)
-            self._pending.sent = True
+            pending.sent = True
             self._pick_sent_at = asyncio.get_running_loop().time()
+            if pending.place:
+                self._send_place()
+
+    def _send_place(self) -> None:
+        pending = self._pending
+        if pending is not None and self._writer is not None and self.version >= 2:
+            send_line(self._writer, PlaceCommand(job=pending.job).encode())
+            pending.place_sent_at = asyncio.get_running_loop().time()
 
     def _trouble(self, problem: str) -> None:
         """Note why the link is not up; said once on the log, not on every retry."""
         if problem != self.stats.problem:
             log.warning("robot: %s", problem)
-        self.stats.problem = problem
+        self.stats.set_problem(problem)
 
     def _refuse(self, line: str, reason: str) -> None:
         """Log and count a line that changes nothing; a repeated reason is logged once."""
-        self.stats.refused += 1
         repeated = bool(self.stats.last_refused) and self.stats.last_refused[-1].reason == reason
-        self.stats.last_refused.append(RefusedLine(line, reason))
+        self.stats.refuse(line, reason)
         log.log(
             logging.DEBUG if repeated else logging.WARNING,
             "refused a line from the robot (%s): %r",

@@ -22,6 +22,7 @@ REFUSED_KEPT = 20
 @dataclass(frozen=True)
 class LinkUp:
     controller: str
+    version: int = 1  # the protocol version of the session
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,24 @@ class RobotRefused:
 
 
 @dataclass(frozen=True)
+class RobotForgot:
+    """The controller does not know a pick it took (it restarted mid-pick): whether the
+    object reached the box cannot be known. The link no longer waits for the pick."""
+
+    job: int
+    object: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class RobotHolding:
+    """The robot waits above the box with the object of ``job`` until it may place it."""
+
+    job: int
+    object: str
+
+
+@dataclass(frozen=True)
 class FlangeMoved:
     """The controller reports its flange at ``x`` along the rack (metres)."""
 
@@ -65,7 +84,16 @@ class ButtonPressed:
     presses: int
 
 
-RobotEvent = LinkUp | LinkDown | RobotAccepted | RobotFinished | RobotRefused | FlangeMoved
+RobotEvent = (
+    LinkUp
+    | LinkDown
+    | RobotAccepted
+    | RobotFinished
+    | RobotRefused
+    | RobotForgot
+    | RobotHolding
+    | FlangeMoved
+)
 LinkEvent = RobotEvent | ButtonPressed
 
 
@@ -81,12 +109,32 @@ class RefusedLine:
 
 @dataclass
 class LinkStats:
-    """What the supervisor sees of the link: ``problem`` says why it is not up, if it is not."""
+    """What the supervisor sees of the link: ``problem`` says why it is not up, if it is not.
+
+    ``changed`` is set whenever any of it changes, for the supervisor's screen to follow
+    (whoever waits on it clears it).
+    """
 
     connections: int = 0
     refused: int = 0
     last_refused: deque[RefusedLine] = field(default_factory=lambda: deque(maxlen=REFUSED_KEPT))
     problem: str = "not connected yet"
+    changed: asyncio.Event = field(default_factory=asyncio.Event)
+
+    def set_problem(self, problem: str) -> None:
+        if problem != self.problem:
+            self.problem = problem
+            self.changed.set()
+
+    def refuse(self, line: str, reason: str) -> None:
+        self.refused += 1
+        self.last_refused.append(RefusedLine(line, reason))
+        self.changed.set()
+
+    def connected(self) -> None:
+        self.connections += 1
+        self.set_problem("")
+        self.changed.set()
 
 
 class RobotLink(Protocol):
@@ -111,13 +159,25 @@ class RobotLink(Protocol):
     def next_job(self) -> int:
         """The number the next `pick` gets while the link is up."""
 
-    def pick(self, object_id: str) -> int:
-        """Ask for a pick of ``object_id`` (sent now if the link is up, else once it is);
-        its job number at once. `RobotBusyError` while a pick is pending, `ValueError` for
-        an id the protocol cannot carry."""
+    @property
+    def holds(self) -> bool:
+        """The controller can wait above the box until `place` (protocol version 2)."""
 
-    def adopt(self, job: int, object_id: str) -> None:
-        """Take over a pick asked for before a restart, so that its end is reported."""
+    def pick(self, object_id: str, *, place: bool) -> int:
+        """Ask for a pick of ``object_id`` (sent now if the link is up, else once it is);
+        its job number at once. ``place``: the box is ready for it (else the robot holds
+        above the box until `place`). `RobotBusyError` while a pick is pending,
+        `ValueError` for an id the protocol cannot carry."""
+
+    def place(self) -> None:
+        """The box is ready: the pending pick's object may go in."""
+
+    def adopt(self, job: int, object_id: str, *, accepted: bool, place: bool) -> None:
+        """Take over a pick asked for before a restart (``accepted`` by the controller, or
+        not known to be), so that its end is reported."""
+
+    def forget(self) -> None:
+        """Stop waiting for the pending pick (the supervisor said how it ended)."""
 
 
 @dataclass
@@ -125,16 +185,22 @@ class _Pick:
     job: int
     object: str
     sent: bool
+    place: bool = True
+    accepted: bool = False
 
 
 class FakeRobotLink:
     """A `RobotLink` with nothing behind it: the robot does what the caller says, when."""
 
-    def __init__(self, controller: str = "fake robot", *, reachable: bool = True) -> None:
+    def __init__(
+        self, controller: str = "fake robot", *, reachable: bool = True, holds: bool = True
+    ) -> None:
         self.controller = controller
+        self.version = 2 if holds else 1
         self.events: asyncio.Queue[LinkEvent] = asyncio.Queue()
         self.stats = LinkStats()
         self.sent: list[tuple[int, str]] = []  # every pick that went out: (job, object)
+        self.placed: list[int] = []  # every job told it may place
         self.adopted: list[tuple[int, str]] = []
         self.reachable = reachable  # whether `start` brings the link up
         self.presses = 0
@@ -159,23 +225,36 @@ class FakeRobotLink:
     def next_job(self) -> int:
         return self._last_job + 1
 
-    def pick(self, object_id: str) -> int:
+    @property
+    def holds(self) -> bool:
+        return self._up and self.version >= 2
+
+    def pick(self, object_id: str, *, place: bool) -> int:
         if self._pending is not None:
             raise RobotBusyError(f"object {object_id}: job {self._pending.job} has not finished")
         if not valid_object_id(object_id):
             raise ValueError(f"object id {object_id!r} cannot be sent to the robot")
         self._last_job += 1
-        self._pending = _Pick(self._last_job, object_id, sent=False)
+        self._pending = _Pick(self._last_job, object_id, sent=False, place=place)
         if self._up:
             self._send()
         return self._last_job
 
-    def adopt(self, job: int, object_id: str) -> None:
+    def place(self) -> None:
+        if self._pending is not None and not self._pending.place:
+            self._pending.place = True
+            if self._pending.sent:
+                self.placed.append(self._pending.job)
+
+    def adopt(self, job: int, object_id: str, *, accepted: bool, place: bool) -> None:
         if self._pending is not None:
             raise RobotBusyError(f"job {self._pending.job} is already pending")
-        self._pending = _Pick(job, object_id, sent=True)
+        self._pending = _Pick(job, object_id, sent=True, place=place, accepted=accepted)
         self._last_job = max(self._last_job, job)
         self.adopted.append((job, object_id))
+
+    def forget(self) -> None:
+        self._pending = None
 
     # The robot's side, as the caller tells it.
 
@@ -187,7 +266,27 @@ class FakeRobotLink:
     def accept(self) -> None:
         """The controller takes the pending pick."""
         pick = self._sent_pick()
+        pick.accepted = True
         self.events.put_nowait(RobotAccepted(pick.job, pick.object))
+
+    def hold(self) -> None:
+        """The robot reaches the box with the pending pick's object, not allowed to place."""
+        pick = self._sent_pick()
+        self.events.put_nowait(RobotHolding(pick.job, pick.object))
+
+    def restart(self) -> None:
+        """The controller restarts: the link drops, and comes back knowing no pick; a pick
+        it had taken is reported forgotten (one it never took is sent again)."""
+        self.drop("controller restarted")
+        pick = self._pending
+        self._up = True
+        self.stats.connected()
+        self.events.put_nowait(LinkUp(self.controller, self.version))
+        if pick is not None and pick.accepted:
+            self._pending = None
+            self.events.put_nowait(RobotForgot(pick.job, pick.object, "the controller restarted"))
+        elif pick is not None:
+            self._send()
 
     def finish(self) -> None:
         """The robot ends the pending pick."""
@@ -213,7 +312,7 @@ class FakeRobotLink:
         """The link goes down."""
         if self._up:
             self._up = False
-            self.stats.problem = f"link down: {reason}"
+            self.stats.set_problem(f"link down: {reason}")
             self.events.put_nowait(LinkDown(reason))
 
     def reconnect(self) -> None:
@@ -221,9 +320,8 @@ class FakeRobotLink:
         if self._up:
             return
         self._up = True
-        self.stats.connections += 1
-        self.stats.problem = ""
-        self.events.put_nowait(LinkUp(self.controller))
+        self.stats.connected()
+        self.events.put_nowait(LinkUp(self.controller, self.version))
         if self._pending is not None and not self._pending.sent:
             self._send()
 
@@ -231,6 +329,8 @@ class FakeRobotLink:
         assert self._pending is not None
         self._pending.sent = True
         self.sent.append((self._pending.job, self._pending.object))
+        if self._pending.place and self.version >= 2:
+            self.placed.append(self._pending.job)
 
     def _sent_pick(self) -> _Pick:
         if self._pending is None or not self._pending.sent:

@@ -1,9 +1,14 @@
-"""The CoKitting robot protocol (CKRP), version 1: the lines exchanged with the robot controller.
+"""The CoKitting robot protocol (CKRP), version 2: the lines exchanged with the robot controller.
 
 Plain ASCII lines, one message per line, tokens separated by one space, simple enough for a
 Comau PDL2 program to produce and parse (see ``docs/robot-protocol.md``). CoKitting is the
 TCP client; the controller is the server. This module is pure: it turns lines into typed,
 validated messages and back, and refuses anything else with a `ProtocolError`.
+
+Version 2 adds the place step: the robot holds its object above the box (``HOLDING``)
+until the client says the box is ready (``PLACE <job>``). A version 1 controller is still
+spoken to in version 1 (the parsers take the session's version): its picks are then sent
+only once the box is ready.
 """
 
 from __future__ import annotations
@@ -15,8 +20,10 @@ from typing import Annotated, ClassVar, Self
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-#: The protocol version this module speaks.
-VERSION = 1
+#: The protocol version this module speaks first.
+VERSION = 2
+#: Every version it speaks, newest first: the client falls back to the next on ERROR VERSION.
+VERSIONS = (2, 1)
 #: The longest line either side may send, without its line ending.
 MAX_LINE = 96
 #: The largest integer a token may hold (PDL2 INTEGERs are 32-bit).
@@ -49,6 +56,7 @@ class ProtocolError(ValueError):
 class RobotState(StrEnum):
     IDLE = "IDLE"  # no pick since the controller started
     PICKING = "PICKING"  # picking the object of the job
+    HOLDING = "HOLDING"  # (version 2) above the box with it, until PLACE
     DONE = "DONE"  # done with the object of the job, ready for the next pick
 
 
@@ -110,6 +118,15 @@ class PickCommand(Message):
     object: str
 
 
+class PlaceCommand(Message):
+    """Client (version 2): the box is ready, the robot may put the object of ``job`` in it."""
+
+    KEYWORD = "PLACE"
+    FIELDS = ("job",)
+    PATTERN = _pattern(KEYWORD, ("job", _INT))
+    job: Job
+
+
 class Ping(Message):
     """Client: heartbeat; the controller answers `Pong` with the same number."""
 
@@ -163,7 +180,7 @@ class Status(Message):
     FIELDS = ("state", "job", "object", "x", "button", "presses")
     PATTERN = _pattern(
         KEYWORD,
-        ("state", "IDLE|PICKING|DONE"),
+        ("state", "IDLE|PICKING|HOLDING|DONE"),
         ("job", _INT),
         ("object", f"{_OBJECT}|-"),
         ("x", _X),
@@ -206,10 +223,10 @@ class Error(Message):
     reason: str
 
 
-ClientMessage = Hello | PickCommand | Ping
+ClientMessage = Hello | PickCommand | PlaceCommand | Ping
 ControllerMessage = Welcome | Accepted | Refused | Status | Pong | Error
 
-CLIENT_MESSAGES: tuple[type[Message], ...] = (Hello, PickCommand, Ping)
+CLIENT_MESSAGES: tuple[type[Message], ...] = (Hello, PickCommand, PlaceCommand, Ping)
 CONTROLLER_MESSAGES: tuple[type[Message], ...] = (Welcome, Accepted, Refused, Status, Pong, Error)
 
 
@@ -251,17 +268,30 @@ def _parse(raw: bytes | str, kinds: tuple[type[Message], ...], side: str) -> Mes
     raise ProtocolError(text, f"malformed {keyword}")
 
 
-def parse_controller(raw: bytes | str) -> ControllerMessage:
-    """A line the controller sent, as a message; `ProtocolError` if it is not one."""
+def _not_in(version: int, message: Message) -> bool:
+    """A message of a later version than the session's (`Hello` and `Welcome` name theirs)."""
+    if isinstance(message, PlaceCommand):
+        return version < 2
+    return isinstance(message, Status) and message.state == RobotState.HOLDING and version < 2
+
+
+def parse_controller(raw: bytes | str, version: int = VERSION) -> ControllerMessage:
+    """A line the controller sent in a session of ``version``, as a message; `ProtocolError`
+    if it is not one."""
     message = _parse(raw, CONTROLLER_MESSAGES, "controller")
     assert isinstance(message, Welcome | Accepted | Refused | Status | Pong | Error)
+    if _not_in(version, message):
+        raise ProtocolError(message.encode(), f"not a message of version {version}")
     return message
 
 
-def parse_client(raw: bytes | str) -> ClientMessage:
-    """A line the client sent, as a message; `ProtocolError` if it is not one."""
+def parse_client(raw: bytes | str, version: int = VERSION) -> ClientMessage:
+    """A line the client sent in a session of ``version``, as a message; `ProtocolError` if
+    it is not one."""
     message = _parse(raw, CLIENT_MESSAGES, "client")
-    assert isinstance(message, Hello | PickCommand | Ping)
+    assert isinstance(message, Hello | PickCommand | PlaceCommand | Ping)
+    if _not_in(version, message):
+        raise ProtocolError(message.encode(), f"not a message of version {version}")
     return message
 
 

@@ -2,10 +2,12 @@
 
 It plays the controller's PDL2 programs: a TCP server that takes one client, answers its
 heartbeats, accepts a pick when idle and then moves the flange for ``D^r`` seconds (reach
-the object, grasp, come back to the home end of the rack), and reports its state, the
-flange's position and the worker's button. Picks are never interrupted, not even by a lost
-connection. Faults can be injected on purpose (drop the client, send garbage, stop
-answering, stop reading only) to rehearse them.
+the object, grasp, come back to the home end of the rack, place the object), and reports
+its state, the flange's position and the worker's button. In a version 2 session it holds
+the object before placing it until the client's ``PLACE`` (the box is ready); a version 1
+controller (``versions=(1,)``) places at once. Picks are never interrupted, not even by a
+lost connection. Faults can be injected on purpose (drop the client, send garbage, stop
+answering, stop reading only) to rehearse them; a restart is a new simulator on the port.
 """
 
 from __future__ import annotations
@@ -13,18 +15,20 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-from collections.abc import Coroutine, Mapping
+import time
+from collections.abc import Coroutine, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from cokitting.cell.lines import STREAM_LIMIT, read_line, send_line
 from cokitting.cell.protocol import (
     NO_OBJECT,
-    VERSION,
+    VERSIONS,
     Error,
     Hello,
     PickCommand,
     Ping,
+    PlaceCommand,
     Pong,
     ProtocolError,
     Refusal,
@@ -38,8 +42,9 @@ from cokitting.cell.protocol import Accepted as AcceptedMessage
 
 log = logging.getLogger(__name__)
 
-#: Share of a pick spent reaching the object, then grasping it; the rest is the way back.
-REACH, GRASP = 0.45, 0.10
+#: Shares of a pick: reaching the object, grasping it, the way back (to the box, at the
+#: home end), and placing the object; a hold before the place comes on top.
+REACH, GRASP, BACK, PLACE = 0.45, 0.10, 0.35, 0.10
 #: How long the simulated button stays down when pressed.
 PRESS_SECONDS = 0.2
 
@@ -71,7 +76,7 @@ class Motion:
             return self.start_x + (self.x - self.start_x) * share / REACH
         if share < REACH + GRASP:
             return self.x
-        back = (share - REACH - GRASP) / (1 - REACH - GRASP)
+        back = min((share - REACH - GRASP) / BACK, 1.0)
         return self.x + (self.home_x - self.x) * back
 
 
@@ -86,9 +91,12 @@ class RobotSimulator:
         name: str = "cokit-robot-sim",
         status_period: float = 0.1,
         time_scale: float = 1.0,
+        versions: Sequence[int] = VERSIONS,
     ) -> None:
         if time_scale <= 0:
             raise ValueError(f"time_scale must be positive, got {time_scale}")
+        self.versions = tuple(versions)  # the protocol versions it speaks
+        self.session_version = 0  # of the client's session, 0 before a greeting
         self.objects = dict(objects)
         self.home_x = home_x
         self.name = name
@@ -100,6 +108,10 @@ class RobotSimulator:
         self.presses = 0
         self.button = False
         self.picks_started = 0
+        self.held: list[int] = []  # the jobs that waited above the box for a PLACE
+        self.placed_at: dict[int, float] = {}  # when each job's object went in (Unix time)
+        self._may_place: int | None = None  # the job whose PLACE came
+        self._place = asyncio.Event()
         self._x = home_x
         self._motion: Motion | None = None
         self._motion_task: asyncio.Task[None] | None = None
@@ -239,16 +251,18 @@ class RobotSimulator:
             if not self._reading.is_set():
                 continue  # the hung reader: the line is lost
             try:
-                message = parse_client(raw)
+                message = parse_client(raw, self.session_version or max(self.versions))
             except ProtocolError as exc:
                 log.warning("robot simulator: refused %s", exc)
                 send_line(writer, Error(reason="BAD_LINE").encode())
                 continue
             if isinstance(message, Hello):
-                if message.version != VERSION:
+                if message.version not in self.versions:
                     send_line(writer, Error(reason="VERSION").encode())
+                    await writer.drain()
                     return
-                send_line(writer, Welcome(version=VERSION, name=self.name).encode())
+                self.session_version = message.version
+                send_line(writer, Welcome(version=message.version, name=self.name).encode())
                 send_line(writer, self.status().encode())
                 if not greeted:  # nothing is reported before the greeting
                     greeted = True
@@ -260,6 +274,8 @@ class RobotSimulator:
             elif isinstance(message, PickCommand):
                 send_line(writer, self._pick(message).encode())
                 send_line(writer, self.status().encode())
+            elif isinstance(message, PlaceCommand):
+                self._allow_place(message.job)
             await writer.drain()
 
     async def _report(self, writer: asyncio.StreamWriter) -> None:
@@ -299,8 +315,28 @@ class RobotSimulator:
         log.info("robot simulator: job %d, picking %s", command.job, command.object)
         return AcceptedMessage(job=command.job, object=command.object)
 
+    def _allow_place(self, job: int) -> None:
+        """The client's PLACE: the object of ``job`` may go in (one of another job is stale)."""
+        if job == self.job and self.state in (RobotState.PICKING, RobotState.HOLDING):
+            self._may_place = job
+            self._place.set()
+        else:
+            log.info("robot simulator: PLACE %d ignored, the pick is job %d", job, self.job)
+
     async def _move(self, motion: Motion) -> None:
-        await asyncio.sleep(motion.duration)
+        await asyncio.sleep(motion.duration * (REACH + GRASP + BACK))
+        if self.session_version >= 2 and self._may_place != motion.job:
+            self.state = RobotState.HOLDING
+            self.held.append(motion.job)
+            self._changed.set()
+            log.info("robot simulator: job %d, holding %s above the box", motion.job, motion.object)
+            while self._may_place != motion.job:
+                self._place.clear()
+                await self._place.wait()
+            self.state = RobotState.PICKING
+            self._changed.set()
+        await asyncio.sleep(motion.duration * PLACE)
+        self.placed_at[motion.job] = time.time()
         self._x = motion.home_x
         self._motion = None
         self.state = RobotState.DONE

@@ -26,6 +26,11 @@ class EventKind(StrEnum):
     ROBOT_DONE = "robot_done"
     ROBOT_MOVED = "robot_moved"
     TIMER_FIRED = "timer_fired"
+    ROBOT_STARTED = "robot_started"
+    ROBOT_PICK_LOST = "robot_pick_lost"
+    ROBOT_UNAVAILABLE = "robot_unavailable"
+    ROBOT_AVAILABLE = "robot_available"
+    WORKER_CHOSE = "worker_chose"
 
 
 @dataclass(frozen=True)
@@ -69,7 +74,65 @@ class TimerFired:
     time: float
 
 
-Event = KitStarted | HumanDone | RobotDone | RobotMoved | TimerFired
+@dataclass(frozen=True)
+class RobotStarted:
+    """The robot's controller took the pick under way: the pick starts now (the live cell;
+    without it a pick starts when it is decided, as in the simulator)."""
+
+    kind: ClassVar[EventKind] = EventKind.ROBOT_STARTED
+    time: float
+
+
+@dataclass(frozen=True)
+class RobotPickLost:
+    """The robot's pick under way did not put its object in the box (its controller
+    restarted mid-pick, and the supervisor says so): the object is to be picked again."""
+
+    kind: ClassVar[EventKind] = EventKind.ROBOT_PICK_LOST
+    time: float
+
+
+@dataclass(frozen=True)
+class RobotUnavailable:
+    """The robot cannot be reached: plan the rest without it (a pick it was given and never
+    took goes back to be planned)."""
+
+    kind: ClassVar[EventKind] = EventKind.ROBOT_UNAVAILABLE
+    time: float
+
+
+@dataclass(frozen=True)
+class RobotAvailable:
+    """The robot can be reached again: plan the rest with it."""
+
+    kind: ClassVar[EventKind] = EventKind.ROBOT_AVAILABLE
+    time: float
+
+
+@dataclass(frozen=True)
+class WorkerChose:
+    """The worker's say: ``object`` is to be picked by ``agent`` (pinned for the kit's
+    plans from now on); the worker's pick shown, or the robot's pick not started, is given
+    up for it."""
+
+    kind: ClassVar[EventKind] = EventKind.WORKER_CHOSE
+    time: float
+    object: str
+    agent: Agent
+
+
+Event = (
+    KitStarted
+    | HumanDone
+    | RobotDone
+    | RobotMoved
+    | TimerFired
+    | RobotStarted
+    | RobotPickLost
+    | RobotUnavailable
+    | RobotAvailable
+    | WorkerChose
+)
 
 
 @dataclass(frozen=True)

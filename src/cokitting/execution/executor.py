@@ -16,6 +16,13 @@ Modes: ``human`` (the human changes the box, then picks everything), ``offline``
 per kit, ``F = 1``), ``online`` (as offline, plus a re-plan of the objects not yet started,
 ``F = 0``, when the human ends a pick or the box change, and when the idle robot's next
 pick would cross the pick of a human who is late).
+
+What the live cell tells it besides (offline and online modes re-plan on each, as what can
+be done has changed): the robot's controller took its pick (`RobotStarted`: the pick's
+start), the robot cannot be reached or is back (`RobotUnavailable`, `RobotAvailable`: the
+rest of the kit is planned without it, or with it again; a pick it was given and never
+took goes back to be planned), its pick under way did not reach the box (`RobotPickLost`),
+and the worker's say (`WorkerChose`: an object pinned to an agent for the kit's plans).
 """
 
 from __future__ import annotations
@@ -32,11 +39,16 @@ from cokitting.execution.events import (
     HumanDone,
     KitDone,
     KitStarted,
+    RobotAvailable,
     RobotDone,
     RobotMoved,
+    RobotPickLost,
+    RobotStarted,
+    RobotUnavailable,
     SetTimer,
     StartPick,
     TimerFired,
+    WorkerChose,
 )
 from cokitting.execution.records import (
     BoxChangeDoneNote,
@@ -131,12 +143,18 @@ class Settings:
 
 @dataclass
 class _Task:
-    """What an agent is doing: a pick of ``object``, or (``object`` None) the box change."""
+    """What an agent is doing: a pick of ``object``, or (``object`` None) the box change.
+
+    ``from_x`` is where the agent was when it was given the task; ``confirmed`` is true
+    once the robot's controller took the pick (`RobotStarted`).
+    """
 
     object: str | None
     start: float
     nominal: float
     x: float
+    from_x: float = BOX_X
+    confirmed: bool = False
 
 
 @dataclass(frozen=True)
@@ -177,6 +195,10 @@ def _unusable(instance: Instance, schedule: Schedule) -> str:
     return ""
 
 
+def _other(agent: Agent) -> Agent:
+    return Agent.ROBOT if agent == Agent.HUMAN else Agent.HUMAN
+
+
 def crosses(robot_x: float, human_x: float) -> bool:
     """A robot pick at ``robot_x`` and a human task at ``human_x`` may not overlap in time."""
     return robot_x <= human_x
@@ -209,6 +231,7 @@ class Executor:
         self._robot_x = settings.robot_home_x
         self._timers: set[float] = set()
         self._position: RobotMoved | None = None  # the last position report not recorded
+        self._robot_available = True
         self._reset_kit_state()
 
     def _reset_kit_state(self) -> None:
@@ -220,6 +243,7 @@ class Executor:
         self._box_change_end: float | None = None
         self._plans: list[PlanRecord] = []
         self._plan: _ActivePlan | None = None
+        self._pins: dict[str, Agent] = {}  # the worker's say, for this kit
 
     # ---- state the drivers may look at -------------------------------------------------
 
@@ -241,6 +265,21 @@ class Executor:
     @property
     def robot_x(self) -> float:
         return self._robot_x
+
+    @property
+    def robot_available(self) -> bool:
+        """Whether the plans count on the robot (`RobotUnavailable`, `RobotAvailable`)."""
+        return self._robot_available
+
+    @property
+    def box_changed(self) -> bool:
+        """The kit under way has its box changed: an object may go in."""
+        return self._active and self._box_change_end is not None
+
+    @property
+    def pins(self) -> dict[str, Agent]:
+        """The worker's say for the kit under way: object to agent."""
+        return dict(self._pins)
 
     @property
     def human_x(self) -> float:
@@ -272,6 +311,16 @@ class Executor:
                     return []
                 self.recorder.record(TimerNote(t, self._kit))
                 return self._advance(t)
+            case RobotStarted():
+                return self._robot_started(t)
+            case RobotPickLost():
+                return self._robot_pick_lost(t)
+            case RobotUnavailable():
+                return self._robot_availability(t, available=False)
+            case RobotAvailable():
+                return self._robot_availability(t, available=True)
+            case WorkerChose(object=object_id, agent=agent):
+                return self._worker_chose(t, object_id, agent)
         raise ExecutionError(f"unknown event {event!r}")
 
     def _record_input(self, event: Event) -> None:
@@ -303,7 +352,10 @@ class Executor:
         self.recorder.record(KitStart(self._kit, kit.ids, t))
         self.recorder.record(KitStartedNote(t, self._kit, kit.ids))
         instance = Instance(
-            objects=kit.objects, alpha=self.settings.alpha, box_change_time=tb, first=True
+            objects=self._as_planned(kit.objects),
+            alpha=self.settings.alpha,
+            box_change_time=tb,
+            first=True,
         )
         self._make_plan(t, Cause.KIT_START, instance, hint=None, human_task_end=t + tb)
         return [ChangeBox(t, self._kit, tb), *self._advance(t)]
@@ -331,6 +383,89 @@ class Executor:
         self._robot = None
         self._finish_pick(Agent.ROBOT, task, t)
         return self._advance(t)
+
+    def _robot_started(self, t: float) -> list[Command]:
+        task = self._robot
+        if task is None or task.object is None or task.confirmed:
+            raise ExecutionError(f"the robot's controller took a pick at {t} s, none was given")
+        task.start, task.confirmed = t, True
+        return []
+
+    def _robot_pick_lost(self, t: float) -> list[Command]:
+        if self._robot is None:
+            raise ExecutionError(f"the robot's pick was lost at {t} s, but it had none")
+        self._withdraw(Agent.ROBOT, back=False)  # the flange is where it was reported
+        self._replan_now(t, Cause.ROBOT_PICK_LOST)
+        return self._advance(t)
+
+    def _robot_availability(self, t: float, *, available: bool) -> list[Command]:
+        if available == self._robot_available:
+            return []
+        self._robot_available = available
+        if not self._active:
+            return []
+        robot = self._robot
+        if not available and robot is not None and not robot.confirmed:
+            self._withdraw(Agent.ROBOT)
+        self._replan_now(t, Cause.ROBOT_AVAILABLE if available else Cause.ROBOT_UNAVAILABLE)
+        return self._advance(t)
+
+    def choice_problem(self, object_id: str, agent: Agent) -> str:
+        """Why the worker cannot give ``object_id`` to ``agent`` now (empty when they can)."""
+        if not self._active:
+            return "no kit is under way"
+        obj = self._objects.get(object_id)
+        if obj is None:
+            return f"{object_id} is not in kit {self._kit + 1}"
+        if object_id in self._ended:
+            return f"{object_id} is in the box already"
+        if self.settings.mode == Mode.HUMAN:
+            return "in human mode the worker picks everything"
+        task, other = self._task(agent), self._task(_other(agent))
+        if task is not None and task.object == object_id:
+            return f"{object_id} is being picked by the {agent.value} already"
+        if agent == Agent.ROBOT and not obj.robot_can_pick:
+            return f"the robot cannot pick {object_id}"
+        if agent == Agent.ROBOT and not self._robot_available:
+            return "the robot is unavailable"
+        if other is not None and other.object == object_id:
+            if other.confirmed:
+                return f"the robot has started {object_id}"
+            return ""
+        plan = self._plan
+        if plan is not None and plan.record.schedule.pick(object_id).agent == agent:
+            return f"the plan gives {object_id} to the {agent.value} already"
+        return ""
+
+    def _worker_chose(self, t: float, object_id: str, agent: Agent) -> list[Command]:
+        problem = self.choice_problem(object_id, agent)
+        if problem:
+            raise ExecutionError(f"the worker's say at {t} s: {problem}")
+        other = self._task(_other(agent))
+        if other is not None and other.object == object_id:
+            self._withdraw(_other(agent))
+        self._pins[object_id] = agent
+        self._replan_now(t, Cause.WORKER_CHOICE)
+        return self._advance(t)
+
+    def _withdraw(self, agent: Agent, *, back: bool = True) -> None:
+        """Take back the pick given to ``agent`` and not made: its object is to plan again;
+        ``back``: the agent is where it was when given it."""
+        task = self._task(agent)
+        assert task is not None and task.object is not None
+        self._pending.add(task.object)
+        if agent == Agent.HUMAN:
+            self._human = None
+            self._human_x = task.from_x
+        else:
+            self._robot = None
+            if back:
+                self._robot_x = task.from_x
+
+    def _replan_now(self, t: float, cause: Cause) -> None:
+        """A re-plan for a change of what can be done, in either mode that plans."""
+        if self.settings.mode != Mode.HUMAN and self._pending:
+            self._replan(t, cause)
 
     def _finish_pick(self, agent: Agent, task: _Task, t: float) -> None:
         assert task.object is not None
@@ -383,7 +518,8 @@ class Executor:
                 continue
             obj = self._objects[pick.object]
             nominal = self._nominal(agent, obj)
-            task = _Task(obj.id, t, nominal, obj.x)
+            at = self._human_x if agent == Agent.HUMAN else self._robot_x
+            task = _Task(obj.id, t, nominal, obj.x, from_x=at)
             self._pending.discard(obj.id)
             if agent == Agent.HUMAN:
                 self._human, self._human_x = task, obj.x
@@ -480,7 +616,7 @@ class Executor:
     def _replan(self, t: float, cause: Cause) -> None:
         """Plan the objects not yet started, from the agents' current state (F = 0)."""
         kit = self.kits[self._kit]
-        objects = tuple(o for o in kit.objects if o.id in self._pending)
+        objects = self._as_planned(tuple(o for o in kit.objects if o.id in self._pending))
         t_rem_h = self._human_remaining(t)
         robot = self._robot
         t_rem_r = 0.0 if robot is None else ceil_ms(max(robot.start + robot.nominal - t, 0.0))
@@ -500,6 +636,20 @@ class Executor:
         )
         human_task_end = None if self._human is None else t + t_rem_h
         self._make_plan(t, cause, instance, self._hint(t), human_task_end)
+
+    def _as_planned(self, objects: Sequence[KitObject]) -> tuple[KitObject, ...]:
+        """The objects as the next plan sees them: pinned by the worker's say, and none the
+        robot's while it is unavailable."""
+        planned = []
+        for obj in objects:
+            update: dict[str, object] = {}
+            if not self._robot_available and obj.robot_can_pick:
+                update["robot_can_pick"] = False
+            pin = self._pins.get(obj.id)
+            if pin is not None and (pin == Agent.HUMAN or self._robot_available):
+                update["agent"] = pin
+            planned.append(obj.model_copy(update=update) if update else obj)
+        return tuple(planned)
 
     def _human_remaining(self, t: float) -> float:
         task = self._human
@@ -535,7 +685,7 @@ class Executor:
         human_task_end: float | None,
     ) -> None:
         fallback = False
-        if self.settings.mode == Mode.HUMAN:
+        if self.settings.mode == Mode.HUMAN or not self._robot_available:
             schedule = human_only_plan(instance)
         else:
             schedule = self.planner(instance, hint)

@@ -27,6 +27,10 @@ class Cause(StrEnum):
     BOX_CHANGE_DONE = "box_change_done"  # the human ended the box change
     HUMAN_DONE = "human_done"  # the human ended a pick
     ROBOT_BLOCKED = "robot_blocked"  # the robot's next pick would cross the late human
+    ROBOT_UNAVAILABLE = "robot_unavailable"  # the robot cannot be reached: plan without it
+    ROBOT_AVAILABLE = "robot_available"  # the robot is back: plan with it again
+    ROBOT_PICK_LOST = "robot_pick_lost"  # the robot's pick did not reach the box
+    WORKER_CHOICE = "worker_choice"  # the worker gave a pick to the robot, or took one
 
 
 class ExecutorEvent(StrEnum):

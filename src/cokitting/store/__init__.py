@@ -2,7 +2,16 @@
 
 from cokitting.store.config import ExperimentTag, RunConfig
 from cokitting.store.errors import StoreError
+from cokitting.store.lease import (
+    LEASE_SECONDS,
+    RENEW_SECONDS,
+    Lease,
+    LeaseHeldError,
+    LeaseLostError,
+    Owner,
+)
 from cokitting.store.runlog import (
+    BoxHoldNote,
     CellEvent,
     CellNote,
     CoordinatorResumedNote,
@@ -17,7 +26,10 @@ from cokitting.store.runlog import (
     PressIgnoredNote,
     PressResult,
     PressSource,
+    RobotHoldingNote,
     RobotJobNote,
+    RobotPickResolvedNote,
+    RobotPickUnknownNote,
     RobotRenumberedNote,
     RobotUnexpectedNote,
     describe,
@@ -37,7 +49,10 @@ from cokitting.store.store import (
 
 __all__ = [
     "DEFAULT_URL",
+    "LEASE_SECONDS",
+    "RENEW_SECONDS",
     "SCHEMA_VERSION",
+    "BoxHoldNote",
     "CellEvent",
     "CellNote",
     "CoordinatorResumedNote",
@@ -46,15 +61,22 @@ __all__ = [
     "ExperimentTag",
     "FaultNote",
     "InterlockHoldNote",
+    "Lease",
+    "LeaseHeldError",
+    "LeaseLostError",
     "LinkDownNote",
     "LinkUpNote",
     "LogEntry",
     "Note",
     "OpenMode",
+    "Owner",
     "PressIgnoredNote",
     "PressResult",
     "PressSource",
+    "RobotHoldingNote",
     "RobotJobNote",
+    "RobotPickResolvedNote",
+    "RobotPickUnknownNote",
     "RobotRenumberedNote",
     "RobotUnexpectedNote",
     "RunConfig",

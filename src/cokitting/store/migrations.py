@@ -51,7 +51,14 @@ def _typed_log(connection: Connection) -> None:
     add_column(connection, events.data)
 
 
-STEPS = (Step(2, "the typed run log: events.source and events.data", _typed_log),)
+def _lease(connection: Connection) -> None:
+    add_column(connection, Base.metadata.tables[RunRow.__tablename__].c.lease)
+
+
+STEPS = (
+    Step(2, "the typed run log: events.source and events.data", _typed_log),
+    Step(3, "one coordinator per live run: runs.lease", _lease),
+)
 
 
 def stored_version(connection: Connection) -> int | None:

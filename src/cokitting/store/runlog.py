@@ -33,10 +33,15 @@ from cokitting.execution import (
     PlanRecord,
     Record,
     ReplanNote,
+    RobotAvailable,
     RobotDone,
     RobotMoved,
+    RobotPickLost,
+    RobotStarted,
+    RobotUnavailable,
     TimerFired,
     TimerNote,
+    WorkerChose,
 )
 from cokitting.model import Agent
 
@@ -54,6 +59,10 @@ class CellEvent(StrEnum):
     LINK_UP = "link_up"
     LINK_DOWN = "link_down"
     INTERLOCK_HOLD = "interlock_hold"
+    BOX_HOLD = "box_hold"
+    ROBOT_HOLDING = "robot_holding"
+    ROBOT_PICK_UNKNOWN = "robot_pick_unknown"
+    ROBOT_PICK_RESOLVED = "robot_pick_resolved"
     FAULT = "fault"
 
 
@@ -81,10 +90,13 @@ class CoordinatorStartedNote:
 
 @dataclass(frozen=True)
 class CoordinatorResumedNote:
+    """The run resumed; ``taken_from``: the coordinator whose lease had run out, if any."""
+
     kind: ClassVar[CellEvent] = CellEvent.COORDINATOR_RESUMED
     time: float
     kit: int
     picks: int  # the recorded picks kept
+    taken_from: str = ""
 
 
 @dataclass(frozen=True)
@@ -167,11 +179,62 @@ class InterlockHoldNote:
 
 
 @dataclass(frozen=True)
+class BoxHoldNote:
+    """The robot's pick of ``object`` is held back until the box is changed: its controller
+    cannot wait above the box (protocol version 1)."""
+
+    kind: ClassVar[CellEvent] = CellEvent.BOX_HOLD
+    time: float
+    kit: int
+    object: str
+
+
+@dataclass(frozen=True)
+class RobotHoldingNote:
+    """The robot waits above the box with ``object`` until the box is changed."""
+
+    kind: ClassVar[CellEvent] = CellEvent.ROBOT_HOLDING
+    time: float
+    kit: int
+    job: int
+    object: str
+
+
+@dataclass(frozen=True)
+class RobotPickUnknownNote:
+    """Whether the robot's pick of ``object`` (job ``job``) reached the box cannot be known
+    (``reason``): the supervisor is to say."""
+
+    kind: ClassVar[CellEvent] = CellEvent.ROBOT_PICK_UNKNOWN
+    time: float
+    kit: int
+    job: int
+    object: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class RobotPickResolvedNote:
+    """The supervisor said whether the robot's pick of ``object`` is in the box."""
+
+    kind: ClassVar[CellEvent] = CellEvent.ROBOT_PICK_RESOLVED
+    time: float
+    kit: int
+    job: int
+    object: str
+    placed: bool
+
+
+@dataclass(frozen=True)
 class FaultNote:
+    """The run stopped: ``reason`` in plain words (the worker's screen), ``detail`` the
+    error behind it, if any (the log and the supervisor)."""
+
     kind: ClassVar[CellEvent] = CellEvent.FAULT
     time: float
     kit: int
     reason: str
+    detail: str = ""
 
 
 CellNote = (
@@ -185,6 +248,10 @@ CellNote = (
     | LinkUpNote
     | LinkDownNote
     | InterlockHoldNote
+    | BoxHoldNote
+    | RobotHoldingNote
+    | RobotPickUnknownNote
+    | RobotPickResolvedNote
     | FaultNote
 )
 #: A note of either: what the run's log lists as its events.
@@ -226,8 +293,9 @@ def describe(entry: LogEntry) -> str:
             return f"kit {kit + 1} done"
         case CoordinatorStartedNote(run=run):
             return f"coordinator started run {run}"
-        case CoordinatorResumedNote(picks=picks):
-            return f"coordinator resumed the run: {picks} recorded picks kept"
+        case CoordinatorResumedNote(picks=picks, taken_from=taken_from):
+            taken = f", taken over from {taken_from}" if taken_from else ""
+            return f"coordinator resumed the run: {picks} recorded picks kept{taken}"
         case CoordinatorStoppedNote():
             return "coordinator stopped: the run can be resumed"
         case PressIgnoredNote(source=source, result=result):
@@ -244,8 +312,22 @@ def describe(entry: LogEntry) -> str:
             return f"robot link down: {reason}"
         case InterlockHoldNote(object=object_id, worker_x=x):
             return f"robot's pick of {object_id} held back: it would cross the worker's at {x:g} m"
-        case FaultNote(reason=reason):
-            return f"fault: {reason}"
+        case BoxHoldNote(object=object_id):
+            return (
+                f"robot's pick of {object_id} held back until the box is changed "
+                "(its controller cannot wait above the box)"
+            )
+        case RobotHoldingNote(object=object_id):
+            return f"robot waits above the box with {object_id} until the box is changed"
+        case RobotPickUnknownNote(job=job, object=object_id, reason=reason):
+            return (
+                f"robot's pick of {object_id} (job {job}) unknown: {reason}; "
+                "the supervisor is to say whether it is in the box"
+            )
+        case RobotPickResolvedNote(object=object_id, placed=placed):
+            return f"supervisor: {object_id} is {'' if placed else 'not '}in the box"
+        case FaultNote(reason=reason, detail=detail):
+            return f"fault: {reason}" + (f" ({detail})" if detail else "")
         case KitStart(kit=kit):
             return f"kit {kit + 1} begins"
         case ExecutedPick(agent=agent, object=object_id, start=start, end=end):
@@ -269,4 +351,16 @@ def _describe_input(event: object) -> str:
             return f"fed: the robot is at {x:g} m"
         case TimerFired():
             return "fed: a timer ran out"
+        case RobotStarted():
+            return "fed: the robot's controller took its pick"
+        case RobotPickLost():
+            return "fed: the robot's pick did not reach the box"
+        case RobotUnavailable():
+            return "fed: the robot is unavailable"
+        case RobotAvailable():
+            return "fed: the robot is available again"
+        case WorkerChose(object=object_id, agent=agent):
+            if agent == Agent.ROBOT:
+                return f"fed: the worker gave {object_id} to the robot"
+            return f"fed: the worker took {object_id} from the robot"
     raise TypeError(f"not an executor input: {event!r}")

@@ -18,7 +18,7 @@ from sqlalchemy import JSON, BigInteger, DateTime, Float, ForeignKey, Index, Int
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 #: The version of the tables below; 1 is the schema before it was versioned.
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 
 class Base(DeclarativeBase):
@@ -48,6 +48,7 @@ class RunRow(Base):
     note: Mapped[str] = mapped_column(Text, default="")
     config: Mapped[dict[str, Any]] = mapped_column(JSON)
     baseline_id: Mapped[int | None] = mapped_column(ForeignKey("runs.id", ondelete="SET NULL"))
+    lease: Mapped[dict[str, Any] | None] = mapped_column(JSON)  # since schema 3, `lease`
 
 
 class KitRow(Base):

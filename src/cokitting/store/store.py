@@ -61,6 +61,16 @@ from cokitting.store.codec import (
 )
 from cokitting.store.config import RunConfig
 from cokitting.store.errors import StoreError
+from cokitting.store.lease import (
+    LEASE_SECONDS,
+    Lease,
+    Owner,
+    acquire,
+    holder,
+    new_lease,
+    release,
+    renew,
+)
 from cokitting.store.legacy import legacy_inputs, legacy_note
 from cokitting.store.migrations import check_known, stored_version, upgrade
 from cokitting.store.runlog import LogEntry, Note, describe
@@ -238,9 +248,10 @@ class RunStore:
         label: str = "",
         baseline_id: int | None = None,
         status: RunStatus = RunStatus.RUNNING,
+        lease: tuple[Owner, float] | None = None,
     ) -> RunWriter:
         """Create a run (running, or queued for a writer to start later) and return the
-        recorder that fills it in."""
+        recorder that fills it in; ``lease``: (its owner, now), the run is created held."""
         self._writable()
         row = RunRow(
             created_at=_now(),
@@ -253,6 +264,7 @@ class RunStore:
             note="",
             config=config.model_dump(mode="json", exclude_none=True),
             baseline_id=baseline_id,
+            lease=None if lease is None else new_lease(*lease),
         )
         with Session(self.engine) as session:
             session.add(row)
@@ -288,6 +300,32 @@ class RunStore:
             session.commit()
         for run_id in running:
             RunWriter(self.engine, run_id).fail(note)
+
+    # ---- the lease of a live run (`lease`) --------------------------------------------
+
+    def acquire_lease(
+        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+    ) -> None:
+        """Take the run over for ``owner``; `LeaseHeldError` says who holds it, if anyone."""
+        self._writable()
+        acquire(self.engine, run_id, owner, now, seconds)
+
+    def renew_lease(
+        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+    ) -> None:
+        """The holder's heartbeat; `LeaseLostError` if the run was taken over."""
+        self._writable()
+        renew(self.engine, run_id, owner, now, seconds)
+
+    def release_lease(self, run_id: int, owner: Owner) -> None:
+        self._writable()
+        release(self.engine, run_id, owner)
+
+    def lease(self, run_id: int, now: float | None = None) -> Lease | None:
+        """The run's lease, if one is alive (at ``now``, Unix seconds)."""
+        if "lease" not in self._columns.get(RunRow.__tablename__, set()):
+            return None
+        return holder(self.engine, run_id, now)
 
     def set_baseline(self, run_id: int, baseline_id: int) -> None:
         self._writable()
