@@ -57,7 +57,7 @@ PLANNER = SolverPlanner("cpsat", 2.0)
 
 
 def setup_of(station: Station, mode: Mode = Mode.ONLINE, **kwargs: Any) -> CellSetup:
-    return cell_setup(station, mode, press_guard=0.0, **kwargs)
+    return cell_setup(station, mode, press_guard=0.0, autostart=True, **kwargs)
 
 
 def solve_first(setup: CellSetup) -> Schedule:
@@ -298,7 +298,7 @@ def test_presses_that_confirm_nothing_are_ignored(
 def test_a_second_press_right_after_an_instruction_is_a_bounce(
     run: Any, station: Station, store: RunStore
 ) -> None:
-    setup = cell_setup(station, Mode.ONLINE, press_guard=60.0)
+    setup = cell_setup(station, Mode.ONLINE, press_guard=60.0, autostart=True)
 
     async def scenario() -> None:
         async with fake_cell(setup, store) as cell:

@@ -11,6 +11,8 @@ from cokitting.cell.link import (
     RobotAccepted,
     RobotBusyError,
     RobotFinished,
+    RobotForgot,
+    RobotHolding,
     RobotLink,
 )
 
@@ -36,7 +38,7 @@ def test_a_pick_goes_out_once_the_link_is_up_and_ends_when_told() -> None:
     assert link.sent == [(1, "9")]
     link.accept()
     link.finish()
-    assert drain(link) == [LinkUp("fake robot"), RobotAccepted(1, "9"), RobotFinished(1, "9")]
+    assert drain(link) == [LinkUp("fake robot", 2), RobotAccepted(1, "9"), RobotFinished(1, "9")]
     assert link.pending is None and link.next_job == 2
     link.drop("cable")
     assert drain(link) == [LinkDown("cable")] and link.stats.problem == "link down: cable"
@@ -52,3 +54,40 @@ def test_ids_the_protocol_cannot_carry_and_adopted_picks() -> None:
     assert drain(link) == [RobotFinished(7, "12")]
     with pytest.raises(RuntimeError, match="no pick has gone out"):
         link.accept()
+
+
+def test_a_pick_sent_before_the_box_is_changed_holds_until_place() -> None:
+    link = FakeRobotLink()
+    link.start()
+    assert link.holds and link.version == 2
+    job = link.pick("9", place=False)
+    assert link.placed == []  # no PLACE yet
+    link.accept()
+    link.hold()
+    link.place()
+    link.place()  # once is enough
+    assert link.placed == [job]
+    assert drain(link)[1:] == [RobotAccepted(job, "9"), RobotHolding(job, "9")]
+    old = FakeRobotLink(holds=False)
+    old.start()
+    assert not old.holds and old.version == 1
+
+
+def test_a_restarted_controller_forgets_the_pick_it_took_not_one_it_never_got() -> None:
+    link = FakeRobotLink()
+    link.start()
+    job = link.pick("9")
+    link.accept()
+    drain(link)
+    link.restart()
+    assert drain(link) == [
+        LinkDown("controller restarted"),
+        LinkUp("fake robot", 2),
+        RobotForgot(job, "9", "the controller restarted"),
+    ]
+    assert link.pending is None and link.sent == [(job, "9")]  # not sent again
+    second = link.pick("3")
+    link.restart()  # before it was taken: sent again
+    assert link.sent == [(job, "9"), (second, "3"), (second, "3")]
+    link.forget()
+    assert link.pending is None

@@ -8,9 +8,22 @@ import pytest
 
 from cokitting.cell.gantt import kit_so_far
 from cokitting.cell.rack import RackLayout, RackSlot
-from cokitting.cell.snapshot import CellSnapshot, HumanTask, LinkState, RobotActivity, RobotTask
-from cokitting.cell.views import Instruction, ObjectState, supervisor_view, worker_view
-from cokitting.execution import Cause, Mode, PlanRecord
+from cokitting.cell.snapshot import (
+    CellSnapshot,
+    HumanTask,
+    LinkState,
+    RobotActivity,
+    RobotQuestion,
+    RobotTask,
+)
+from cokitting.cell.views import (
+    Instruction,
+    ObjectState,
+    link_view,
+    supervisor_view,
+    worker_view,
+)
+from cokitting.execution import Cause, ExecutedPick, Mode, PlanRecord
 from cokitting.model import Agent, Instance, KitObject, Pick, Schedule, Status
 
 OBJECTS = (
@@ -60,7 +73,7 @@ def snapshot(**changes: object) -> CellSnapshot:
         plan=PLAN,
         next_human_pick="12",
         human=HumanTask(41, "3", 0.5, 10.0, 10.0, 4.0),
-        robot=RobotTask("8", 1.5, 0, 10.0, 5.0, job=2),
+        robot=RobotTask("8", 1.5, 0, 10.0, 5.0, job=2, accepted=True),
         held=False,
         done={},
         fault="",
@@ -103,6 +116,21 @@ def test_the_worker_is_shown_the_pick_under_way() -> None:
         ({"finished": True}, Instruction.FINISHED, "All 2 kits are done. Thank you!"),
         ({"fault": "the robot refused 9"}, Instruction.FAULT, "Stop: the robot refused 9."),
         ({"started": False}, Instruction.CONNECTING, "Starting…"),
+        (
+            {"human": None, "robot": RobotTask("8", 1.5, 0, 10.0, 5.0)},
+            Instruction.WAIT,
+            "Wait: the robot is to pick 8; then pick 12.",  # not "picking": not taken yet
+        ),
+        (
+            {"human": None, "question": RobotQuestion(2, "8", "it restarted", True)},
+            Instruction.WAIT,
+            "Wait: the supervisor is checking the robot's pick of 8; then pick 12.",
+        ),
+        (
+            {"awaiting_start": True, "start_token": 7, "kit": -1, "human": None},
+            Instruction.START,
+            "Press START when you are ready for kit 1.",
+        ),
     ],
 )
 def test_the_worker_is_told_what_to_do(
@@ -111,7 +139,8 @@ def test_the_worker_is_told_what_to_do(
     view = worker_view(snapshot(**changes))
     assert view.instruction == instruction
     assert view.message.startswith(message)
-    assert (view.token is not None) == (instruction in (Instruction.PICK, Instruction.BOX))
+    confirmable = (Instruction.PICK, Instruction.BOX, Instruction.START)
+    assert (view.token is not None) == (instruction in confirmable)
 
 
 def test_an_offline_robot_is_said_but_not_over_a_fault() -> None:
@@ -120,9 +149,20 @@ def test_an_offline_robot_is_said_but_not_over_a_fault() -> None:
     assert view.message.endswith("The robot is offline; reconnecting.")
     assert view.robot.state == RobotActivity.OFFLINE and view.robot.marker is None
     assert "offline" not in worker_view(snapshot(link=down, fault="stop")).message
+    alone = worker_view(snapshot(link=down, robot_available=False)).message
+    assert alone.endswith("Its picks are planned for you meanwhile.")
 
 
-def test_the_supervisor_sees_the_plan_still_to_start_and_the_link() -> None:
+def test_the_worker_has_a_say_over_the_pick_shown_and_the_robots_next() -> None:
+    view = worker_view(snapshot(may_give="3", may_take="12"))
+    assert (view.give, view.take) == ("3", "12")
+    waiting = worker_view(snapshot(human=None, may_give="3", may_take="12"))
+    assert (waiting.give, waiting.take) == (None, "12")  # nothing shown to give away
+    box = worker_view(snapshot(human=HumanTask(42, None, 0.0, 0.0, 0.0, 10.0), may_take="12"))
+    assert box.take is None  # not during the box change
+
+
+def test_the_supervisor_sees_the_plan_still_to_start() -> None:
     view = supervisor_view(snapshot(done={"3": Agent.HUMAN}, human=None))
     assert [(p.object, p.agent, p.start, p.end) for p in view.plan] == [
         ("12", Agent.HUMAN, 14.0, 18.5)  # 3 is done and 8 under way; times from the kit start
@@ -137,8 +177,41 @@ def test_the_supervisor_sees_the_plan_still_to_start_and_the_link() -> None:
     assert view.productivity is None and view.kits_done == ()
     assert view.worker.done == 1
     assert view.events == ("   10.0 s  worker changed the box",)
+    assert view.question is None and view.robot_available
     empty = supervisor_view(snapshot(plan=None))
     assert (empty.plan, empty.plan_cause, empty.plan_status) == ((), None, None)
+    asked = supervisor_view(snapshot(question=RobotQuestion(2, "8", "it restarted", True)))
+    assert asked.question is not None and (asked.question.job, asked.question.object) == (2, "8")
+
+
+def test_the_supervisor_gets_the_chart_as_data() -> None:
+    cell = snapshot(
+        human=None,
+        done={"3": Agent.HUMAN},
+        box_change_end=10.0,
+        picks=(ExecutedPick(0, "3", Agent.HUMAN, 10.0, 11.5, 0.5, 3, 4.0),),
+    )
+    chart = supervisor_view(cell).chart
+    assert chart.now == 12.0 and chart.rack_length == 1.6
+    assert chart.title == "kit 1 of 2 — plan 1 (box_change_done, optimal)"
+    assert [(b.object, b.agent, b.state, b.start, b.end, b.x) for b in chart.blocks] == [
+        (None, Agent.HUMAN, "done", 0.0, 10.0, None),  # the box change
+        ("3", Agent.HUMAN, "done", 10.0, 11.5, 0.5),
+        ("8", Agent.ROBOT, "under_way", 10.0, 15.0, 1.5),  # to its expected end
+        ("12", Agent.HUMAN, "planned", 14.0, 18.5, 0.45),
+    ]
+
+
+def test_the_link_is_a_view_of_its_own() -> None:
+    down = LinkState(False, RobotActivity.PICKING, 1.2, "link down: cable", 2, ("x: bad",), 0)
+    view = link_view(snapshot(link=down, held=True))
+    assert (view.connected, view.state, view.problem, view.refused_lines) == (
+        False,
+        RobotActivity.OFFLINE,
+        "link down: cable",
+        2,
+    )
+    assert view.held == "8" and view.x == 1.2 and view.version == 0
 
 
 def test_the_live_chart_shows_the_kit_so_far() -> None:

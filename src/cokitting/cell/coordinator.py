@@ -1,17 +1,29 @@
 """The coordinator: the executor of the simulator, run on the wall clock in the live cell.
 
 It is the asyncio shell around the clock-free `execution.Executor`. Its inputs are the
-worker's presses of "done" (from the screen, or from the button wired to the robot), the
-robot link's reports and the timers the executor asks for; each is stamped with the run
-clock, fed to the executor, and the commands that come back are carried out: an
-instruction on the worker's screen, a pick sent to the robot, a timer armed, the next kit
-begun. Everything the executor decides, and what the coordinator itself does (`CellNote`),
-goes to the run store as it happens, so a live run is reported like a simulated one, and
-a coordinator restarted mid-kit resumes the run from the store (`resume`).
+worker's presses of "done" (from the screen, or from the button wired to the robot) and
+their say over a pick, the supervisor's answer about a robot pick, the robot link's
+reports and the timers; each is stamped with the run clock, fed to the executor, and the
+commands that come back are carried out: an instruction on the worker's screen, a pick
+sent to the robot, a timer armed, the next kit begun. Everything the executor decides, and
+what the coordinator itself does (`CellNote`), goes to the run store as it happens, so a
+live run is reported like a simulated one, and a coordinator restarted mid-kit resumes the
+run from the store (`resume`).
 
-The screens are pure functions of `snapshot` (`views`, `gantt`). The robot is any
-`RobotLink`: the TCP driver in the cell, `FakeRobotLink` in tests; the wall clock any
-`TimeSource`.
+One coordinator drives a run at a time: it holds the run's lease in the store and renews
+it (`store.lease`); a second one refuses to resume a run whose lease is alive.
+
+The robot: a pick goes out only while the link is up, and is "picking" only once its
+controller took it (`RobotStarted`: the pick starts then). The robot out of reach for
+``robot_timeout`` seconds is planned without (`RobotUnavailable`), and taken back when the
+link is up (`RobotAvailable`). A pick the controller forgot (it restarted mid-pick) is the
+supervisor's to resolve: in the box (`RobotDone`) or not (`RobotPickLost`), never a second
+pick. Before the box is changed, a robot pick waits above the box for it (protocol
+version 2), or is not sent (version 1).
+
+The screens are pure functions of `snapshot` (`views`), pushed when they change. The robot
+is any `RobotLink`: the TCP driver in the cell, `FakeRobotLink` in tests; the wall clock
+any `TimeSource`.
 
 Safety: the executor's interlock already keeps the robot from a pick that would cross
 the worker's task under way; the coordinator checks again before it sends a pick
@@ -30,6 +42,8 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from sqlalchemy.exc import SQLAlchemyError
+
 from cokitting.cell import views
 from cokitting.cell.clock import RunClock, SystemTime, Timer, TimeSource
 from cokitting.cell.gantt import kit_so_far, live_gantt_svg
@@ -44,13 +58,22 @@ from cokitting.cell.link import (
     RobotAccepted,
     RobotBusyError,
     RobotFinished,
+    RobotForgot,
+    RobotHolding,
     RobotLink,
     RobotRefused,
 )
 from cokitting.cell.resume import MissingOnly, ReplayPlanner, ResumeError
 from cokitting.cell.setup import CellSetup
-from cokitting.cell.snapshot import CellSnapshot, HumanTask, LinkState, RobotActivity, RobotTask
-from cokitting.cell.views import SupervisorView, WorkerView
+from cokitting.cell.snapshot import (
+    CellSnapshot,
+    HumanTask,
+    LinkState,
+    RobotActivity,
+    RobotQuestion,
+    RobotTask,
+)
+from cokitting.cell.views import LinkView, SupervisorView, WorkerView
 from cokitting.execution import (
     BOX_X,
     BoxChangeDoneNote,
@@ -58,10 +81,12 @@ from cokitting.execution import (
     Command,
     Event,
     ExecutedPick,
+    ExecutionError,
     Executor,
     FallbackNote,
     Fanout,
     HumanDone,
+    InputRecord,
     KitDone,
     KitDoneNote,
     KitRecord,
@@ -73,25 +98,38 @@ from cokitting.execution import (
     Planner,
     PlanRecord,
     Record,
+    RobotAvailable,
     RobotDone,
     RobotMoved,
+    RobotPickLost,
+    RobotStarted,
+    RobotUnavailable,
     SetTimer,
     StartPick,
     TimerFired,
+    WorkerChose,
 )
 from cokitting.model import Agent
 from cokitting.store import (
+    LEASE_SECONDS,
+    RENEW_SECONDS,
+    BoxHoldNote,
     CellNote,
     CoordinatorResumedNote,
     CoordinatorStartedNote,
     CoordinatorStoppedNote,
     FaultNote,
+    LeaseLostError,
     LinkDownNote,
     LinkUpNote,
+    Owner,
     PressIgnoredNote,
     PressResult,
     PressSource,
+    RobotHoldingNote,
     RobotJobNote,
+    RobotPickResolvedNote,
+    RobotPickUnknownNote,
     RobotRenumberedNote,
     RobotUnexpectedNote,
     RunKind,
@@ -99,6 +137,7 @@ from cokitting.store import (
     RunStore,
     RunWriter,
     StoredRun,
+    StoreError,
     describe,
 )
 
@@ -115,6 +154,8 @@ _SHOWN = (
     KitDoneNote,
     FallbackNote,
 )
+#: The executor's inputs that have one too (the others show through their effects).
+_SAID = (WorkerChose, RobotUnavailable, RobotAvailable, RobotPickLost)
 
 
 @dataclass(frozen=True)
@@ -126,8 +167,36 @@ class _Press:
 
 
 @dataclass(frozen=True)
+class _Choice:
+    """The worker's say: ``object`` to ``agent``."""
+
+    object: str
+    agent: Agent
+    answer: asyncio.Future[str]
+
+
+@dataclass(frozen=True)
+class _Resolve:
+    """The supervisor's answer: the robot's pick of ``job`` is in the box, or not."""
+
+    job: int
+    placed: bool
+    answer: asyncio.Future[str]
+
+
+@dataclass(frozen=True)
 class _Timer:
     at: float
+
+
+@dataclass(frozen=True)
+class _RobotTimeout:
+    """The robot has been out of reach for the robot timeout."""
+
+
+@dataclass(frozen=True)
+class _LeaseDue:
+    """Time to renew the run's lease."""
 
 
 @dataclass(frozen=True)
@@ -135,7 +204,20 @@ class _Wake:
     """Nothing happened; look whether a kit is to be started (after a start or resume)."""
 
 
-_Input = _Press | _Timer | _Wake | LinkEvent
+_Input = _Press | _Choice | _Resolve | _Timer | _RobotTimeout | _LeaseDue | _Wake | LinkEvent
+
+
+class StartError(RuntimeError):
+    """The coordinator cannot drive the run it was given (e.g. its lease is held)."""
+
+
+def plain_words(error: BaseException) -> str:
+    """What a worker reads of an error: a sentence, never a database's message."""
+    if isinstance(error, StoreError | SQLAlchemyError):
+        return "the run store could not record what happened"
+    if isinstance(error, ExecutionError):
+        return "the cell got an input it cannot take"
+    return "an internal error stopped the cell"
 
 
 class Coordinator:
@@ -150,6 +232,8 @@ class Coordinator:
         *,
         resume: int | None = None,
         time_source: TimeSource | None = None,
+        owner: Owner | None = None,
+        lease_seconds: float = LEASE_SECONDS,
     ) -> None:
         self.setup = setup
         self.link = link
@@ -157,6 +241,8 @@ class Coordinator:
         self.planner = planner
         self.resume_id = resume
         self.time_source = time_source or SystemTime()
+        self.owner = owner or Owner.this_process()
+        self.lease_seconds = lease_seconds
         self.executor: Executor | None = None
         self.writer: RunWriter | None = None
         self.clock = RunClock(self.time_source.time(), self.time_source)
@@ -168,20 +254,31 @@ class Coordinator:
         self._feeding = asyncio.Lock()
         self._tasks: list[asyncio.Task[None]] = []
         self._timers: dict[float, Timer] = {}
+        self._robot_timer: Timer | None = None
+        self._lease_timer: Timer | None = None
+        self._leased = False  # the lease is this coordinator's
         self._human: HumanTask | None = None
         self._robot: RobotTask | None = None
+        self._question: RobotQuestion | None = None
         self._interlock = Interlock()
+        self._box_hold = False  # a pick is held back until the box is changed
+        self._holding = False  # the robot waits above the box
         self._between_kits = True
+        self._awaiting_start = not setup.autostart
         self._kit_start = 0.0
         self._done: dict[str, Agent] = {}
         self._fault = ""
         self._activity = RobotActivity.OFFLINE
         self._robot_x: float | None = None
         self._token = int(self.time_source.time() * 1000) % 1_000_000_000  # unique on restart
+        self._start_token = self._next_token()
         self._resumed_timers: set[float] = set()
         self._log: deque[str] = deque(maxlen=EVENTS_SHOWN)
         self._version = 0
-        self.worker_views: Hub[WorkerView] = Hub(views.worker_view(self.snapshot()))
+        snapshot = self.snapshot()
+        self.worker_views: Hub[WorkerView] = Hub(views.worker_view(snapshot))
+        self.supervisor_views: Hub[SupervisorView] = Hub(views.supervisor_view(snapshot))
+        self.link_views: Hub[LinkView] = Hub(views.link_view(snapshot))
 
     # ---- life cycle --------------------------------------------------------------------
 
@@ -190,7 +287,8 @@ class Coordinator:
         return None if self.writer is None else self.writer.run_id
 
     async def start(self) -> None:
-        """Begin the run (or resume it), connect to the robot, and start the first kit."""
+        """Begin the run (or resume it: `StartError` if another coordinator drives it, or
+        `ResumeError` if it does not replay), and start the first kit (on START)."""
         if self.resume_id is None:
             await asyncio.to_thread(self._begin)
         else:
@@ -198,14 +296,19 @@ class Coordinator:
         self.link.start()
         self._tasks.append(asyncio.create_task(self._forward_link(), name="link-events"))
         self._tasks.append(asyncio.create_task(self._consume(), name="coordinator"))
+        self._tasks.append(asyncio.create_task(self._watch_link(), name="link-stats"))
+        if not self.link.connected:
+            self._arm_robot_timeout()
+        self._arm_lease()
         await self._inputs.put(_Wake())
         self._publish()
 
     async def close(self) -> None:
         """Stop; a run not finished stays in the store, to be resumed."""
         async with self._feeding:  # let a decision under way be carried out
-            for handle in self._timers.values():
-                handle.cancel()
+            for handle in (*self._timers.values(), self._robot_timer, self._lease_timer):
+                if handle is not None:
+                    handle.cancel()
             for task in self._tasks:
                 task.cancel()
         for task in self._tasks:
@@ -215,6 +318,7 @@ class Coordinator:
         await self.link.close()
         if self.writer is not None and not self.finished.is_set():
             self._note(CoordinatorStoppedNote(*self._stamp()))
+        await asyncio.to_thread(self._release_lease)
 
     async def settled(self) -> None:
         """Wait until every input so far, the link's reports included, has been handled
@@ -231,8 +335,11 @@ class Coordinator:
             mode=self.setup.settings.mode,
             station=self.setup.station,
             config=self.setup.config.model_copy(update={"epoch": self.clock.epoch}),
+            seed=self.setup.config.seed,
             label="live cell",
+            lease=(self.owner, self.time_source.time()),
         )
+        self._leased = True
         self.executor = Executor(
             self.setup.kits,
             self.setup.settings,
@@ -252,7 +359,19 @@ class Coordinator:
             raise ResumeError(f"run {run_id} ran in {summary.mode} mode")
         if summary.config.epoch is None:
             raise ResumeError(f"run {run_id} did not record when its clock started")
-        self.clock = RunClock(summary.config.epoch, self.time_source)
+        taken = self.store.acquire_lease(
+            run_id, self.owner, self.time_source.time(), self.lease_seconds
+        )
+        self._leased = True
+        try:
+            self._replay(run_id, stored, taken_from="" if taken is None else taken.owner.name)
+        except BaseException:
+            self._release_lease()
+            raise
+
+    def _replay(self, run_id: int, stored: StoredRun, taken_from: str) -> None:
+        assert stored.summary.config.epoch is not None
+        self.clock = RunClock(stored.summary.config.epoch, self.time_source)
         self.writer = self.store.writer(run_id)
         if stored.inputs_derived:  # a run of schema 1: its inputs are recorded from now on
             self.writer.record_all(stored.inputs)
@@ -273,34 +392,107 @@ class Coordinator:
             )
         self.clock.not_before(stored.inputs[-1].time if stored.inputs else 0.0)
         self._take_in(say=False)
+        self._awaiting_start = self._between_kits and not self.setup.autostart
         self._adopt_robot_pick(stored)
         self._resumed_timers = pending_timers
-        self._note(CoordinatorResumedNote(*self._stamp(), picks=len(stored.picks)))
+        note = CoordinatorResumedNote(
+            *self._stamp(), picks=len(stored.picks), taken_from=taken_from
+        )
+        self._note(note)
 
     def _adopt_robot_pick(self, stored: StoredRun) -> None:
-        """Hand the link the robot's pick under way at the stop, if it had been sent."""
+        """Hand the link the robot's pick under way at the stop, if it had been sent; or
+        ask the supervisor again about a pick the robot forgot, if they had not answered."""
         robot = self._robot
         if robot is None:
             return
         for note in reversed(stored.notes):
+            if isinstance(note, RobotPickResolvedNote) and note.object == robot.object:
+                return  # the robot was given the object again, and the pick not sent yet
+            if isinstance(note, RobotPickUnknownNote) and note.object == robot.object:
+                self._robot = replace(robot, job=note.job)
+                self._question = RobotQuestion(note.job, note.object, note.reason, True)
+                return
             if isinstance(note, RobotJobNote | RobotRenumberedNote) and note.kit == robot.kit:
                 if note.object == robot.object:
                     self._robot = replace(robot, job=note.job)
-                    self.link.adopt(note.job, robot.object)
+                    box_ready = self._box_ready()
+                    self.link.adopt(
+                        note.job, robot.object, accepted=robot.accepted, place=box_ready
+                    )
                 return
+
+    # ---- the lease ---------------------------------------------------------------------
+
+    def _arm_lease(self) -> None:
+        self._lease_timer = self.time_source.call_later(
+            RENEW_SECONDS * self.lease_seconds / LEASE_SECONDS,
+            functools.partial(self._inputs.put_nowait, _LeaseDue()),
+        )
+
+    async def _renew_lease(self) -> None:
+        if not self._leased or self.writer is None:
+            return
+        try:
+            await asyncio.to_thread(
+                self.store.renew_lease,
+                self.writer.run_id,
+                self.owner,
+                self.time_source.time(),
+                self.lease_seconds,
+            )
+        except LeaseLostError as exc:
+            self._leased = False
+            log.error("%s", exc)
+            self._set_fault("another coordinator took this run over", detail=str(exc))
+            return
+        except StoreError:  # the store is down for now: try again, and say so in the log
+            log.exception("could not renew the lease of run %s", self.writer.run_id)
+        self._arm_lease()
+
+    def _release_lease(self) -> None:
+        if not self._leased or self.writer is None:
+            return
+        self._leased = False
+        try:
+            self.store.release_lease(self.writer.run_id, self.owner)
+        except StoreError:
+            log.exception("could not give up the lease of run %s", self.writer.run_id)
 
     # ---- inputs ------------------------------------------------------------------------
 
     async def press(self, source: PressSource, token: int | None = None) -> PressResult:
-        """The worker pressed "done"; the answer says whether it confirmed anything."""
+        """The worker pressed "done" (or START); the answer says whether it confirmed
+        anything."""
         answer: asyncio.Future[PressResult] = asyncio.get_running_loop().create_future()
         await self._inputs.put(_Press(source, token, self.clock.now(), answer))
+        return await answer
+
+    async def choose(self, object_id: str, agent: Agent) -> str:
+        """The worker's say: ``object_id`` to ``agent``; why it cannot be ("" when done)."""
+        answer: asyncio.Future[str] = asyncio.get_running_loop().create_future()
+        await self._inputs.put(_Choice(object_id, agent, answer))
+        return await answer
+
+    async def resolve(self, job: int, placed: bool) -> str:
+        """The supervisor says whether the robot's pick of ``job`` is in the box; why the
+        answer is not taken ("" when it is)."""
+        answer: asyncio.Future[str] = asyncio.get_running_loop().create_future()
+        await self._inputs.put(_Resolve(job, placed, answer))
         return await answer
 
     async def _forward_link(self) -> None:
         while True:
             await self._inputs.put(await self.link.events.get())
             self.link.events.task_done()
+
+    async def _watch_link(self) -> None:
+        """The link's figures (why it is down, lines refused) change between its events."""
+        changed = self.link.stats.changed
+        while True:
+            await changed.wait()
+            changed.clear()
+            self._publish()
 
     async def _consume(self) -> None:
         for at in self._resumed_timers:
@@ -311,71 +503,173 @@ class Coordinator:
                 await self._handle(item)
             except Exception as exc:  # a bug, or the store failing: stop safely, say why
                 log.exception("the run cannot go on")
-                self._set_fault(str(exc) or type(exc).__name__)
-                if isinstance(item, _Press) and item.answer and not item.answer.done():
-                    item.answer.set_result(PressResult.NOTHING_TO_CONFIRM)
+                self._set_fault(plain_words(exc), detail=f"{type(exc).__name__}: {exc}")
+                _answer(item, refused="the cell stopped")
             finally:
                 self._publish()
                 self._inputs.task_done()
 
     async def _handle(self, item: _Input) -> None:
+        if isinstance(item, _LeaseDue):
+            await self._renew_lease()
+            return
         if self._fault or self.executor is None:
-            if isinstance(item, _Press) and item.answer is not None:
-                item.answer.set_result(PressResult.NOTHING_TO_CONFIRM)
+            _answer(item, refused=f"the cell stopped: {self._fault}")
             return
         match item:
             case _Press():
-                result = self._check_press(item)
-                if item.answer is not None:
-                    item.answer.set_result(result)
-                if result == PressResult.ACCEPTED:
-                    await self._feed(HumanDone(self.clock.now()))
-                else:
-                    self._note(PressIgnoredNote(*self._stamp(), item.source, result))
+                await self._on_press(item)
+            case _Choice(object=object_id, agent=agent, answer=answer):
+                problem = self._choice_problem(object_id, agent)
+                if not problem:
+                    await self._feed(WorkerChose(self.clock.now(), object_id, agent))
+                answer.set_result(problem)
+            case _Resolve():
+                await self._on_resolve(item)
             case _Timer(at=at):
                 self._timers.pop(at, None)
                 await self._feed(TimerFired(max(at, self.clock.now())))
+            case _RobotTimeout():
+                await self._on_robot_timeout()
             case ButtonPressed():
-                await self._handle(_Press(PressSource.BUTTON, None, self.clock.now(), None))
-                return
+                await self._on_press(_Press(PressSource.BUTTON, None, self.clock.now(), None))
             case RobotFinished(job=job, object=object_id):
                 robot = self._robot
                 if robot is None or robot.job != job:
                     self._note(RobotUnexpectedNote(*self._stamp(), job, object_id))
                 else:
+                    self._question = None
                     await self._feed(RobotDone(self.clock.now()))
             case RobotAccepted(job=job, object=object_id):
-                self._activity = RobotActivity.PICKING
-                robot = self._robot
-                if robot is not None and robot.object == object_id and robot.job != job:
-                    self._robot = replace(robot, job=job)  # numbered after the controller's
-                    self._note(RobotRenumberedNote(*self._stamp(), job, object_id))
+                await self._on_accepted(job, object_id)
+            case RobotHolding(job=job, object=object_id):
+                self._holding = True
+                self._note(RobotHoldingNote(*self._stamp(), job, object_id))
+            case RobotForgot(job=job, object=object_id, reason=reason):
+                self._activity = RobotActivity.IDLE
+                self._question = RobotQuestion(job, object_id, reason, required=True)
+                self._note(RobotPickUnknownNote(*self._stamp(), job, object_id, reason))
             case FlangeMoved(x=x):
                 self._robot_x = x
                 self.executor.feed(RobotMoved(self.clock.now(), x))
-            case LinkUp(controller=name):
-                picking = self._robot is not None and self._robot.job is not None
-                self._activity = RobotActivity.PICKING if picking else RobotActivity.IDLE
-                self._note(LinkUpNote(*self._stamp(), name))
+            case LinkUp(controller=name, version=version):
+                await self._on_link_up(name, version)
             case LinkDown(reason=reason):
                 self._activity = RobotActivity.OFFLINE
                 self._note(LinkDownNote(*self._stamp(), reason))
+                self._arm_robot_timeout()
             case RobotRefused(object=object_id, reason=reason):
                 self._set_fault(f"the robot refused object {object_id}: {reason}")
                 return
-        if self._between_kits and not self.executor.finished:
+        if self._fault:
+            return
+        if self._between_kits and not self.executor.finished and not self._awaiting_start:
             await self._feed(KitStarted(self.clock.now()))
         self._send_robot_pick()
 
+    async def _on_press(self, press: _Press) -> None:
+        result = self._check_press(press)
+        if press.answer is not None:
+            press.answer.set_result(result)
+        if result != PressResult.ACCEPTED:
+            self._note(PressIgnoredNote(*self._stamp(), press.source, result))
+        elif self._awaiting_start:
+            self._awaiting_start = False
+            self._log_line("the worker pressed START")
+        else:
+            await self._feed(HumanDone(self.clock.now()))
+
     def _check_press(self, press: _Press) -> PressResult:
-        human = self._human
-        if human is None:
+        token: int | None = None
+        shown_at: float | None = None
+        if self._awaiting_start and self._between_kits:
+            token = self._start_token
+        elif self._human is not None:
+            token, shown_at = self._human.token, self._human.shown_at
+        if press.token is not None and press.token != token:
+            return PressResult.ALREADY_CONFIRMED  # an instruction no longer shown
+        if token is None:
             return PressResult.NOTHING_TO_CONFIRM
-        if press.token is not None and press.token != human.token:
-            return PressResult.ALREADY_CONFIRMED
-        if press.time - human.shown_at < self.setup.press_guard:
+        if shown_at is not None and press.time - shown_at < self.setup.press_guard:
             return PressResult.TOO_SOON
         return PressResult.ACCEPTED
+
+    def _choice_problem(self, object_id: str, agent: Agent) -> str:
+        """Why the worker cannot give ``object_id`` to ``agent`` now ("" when they can)."""
+        assert self.executor is not None
+        problem = self.executor.choice_problem(object_id, agent)
+        if problem:
+            return problem
+        robot = self._robot
+        sent = robot is not None and robot.object == object_id and robot.job is not None
+        if agent == Agent.HUMAN and sent:
+            return f"the robot has been sent to pick {object_id}"
+        if agent == Agent.ROBOT and (not self.link.connected or self._question is not None):
+            return "the robot cannot take a pick now"
+        return ""
+
+    async def _on_resolve(self, resolve: _Resolve) -> None:
+        question, robot = self._question, self._robot
+        if question is None or question.job != resolve.job or robot is None:
+            resolve.answer.set_result(f"no robot pick of job {resolve.job} is in question")
+            return
+        self._question = None
+        self.link.forget()
+        self._note(
+            RobotPickResolvedNote(*self._stamp(), question.job, question.object, resolve.placed)
+        )
+        now = self.clock.now()
+        if not robot.accepted:  # sent, and whether it was taken is what is in question
+            await self._feed(RobotStarted(now))
+        await self._feed(RobotDone(now) if resolve.placed else RobotPickLost(now))
+        resolve.answer.set_result("")
+
+    async def _on_accepted(self, job: int, object_id: str) -> None:
+        self._activity = RobotActivity.PICKING
+        robot = self._robot
+        if robot is None or robot.object != object_id:
+            return
+        if robot.job != job:
+            self._robot = replace(robot, job=job)  # numbered after the controller's
+            self._note(RobotRenumberedNote(*self._stamp(), job, object_id))
+        if not robot.accepted:
+            await self._feed(RobotStarted(self.clock.now()))
+
+    async def _on_link_up(self, name: str, version: int) -> None:
+        picking = self._robot is not None and self._robot.job is not None
+        self._activity = RobotActivity.PICKING if picking else RobotActivity.IDLE
+        if self._robot_timer is not None:
+            self._robot_timer.cancel()
+            self._robot_timer = None
+        self._note(LinkUpNote(*self._stamp(), name))
+        if self._question is not None and not self._question.required:
+            self._question = None  # the controller will tell how the pick ended
+        assert self.executor is not None
+        if not self.executor.robot_available:
+            await self._feed(RobotAvailable(self.clock.now()))
+
+    def _arm_robot_timeout(self) -> None:
+        if self._robot_timer is None:
+            self._robot_timer = self.time_source.call_later(
+                self.setup.robot_timeout,
+                functools.partial(self._inputs.put_nowait, _RobotTimeout()),
+            )
+
+    async def _on_robot_timeout(self) -> None:
+        """The robot has been out of reach too long: the rest of the kit is planned without
+        it. A pick it had been sent stays its own (it may be making it): the supervisor may
+        say how it ended."""
+        self._robot_timer = None
+        assert self.executor is not None
+        if self.link.connected or not self.executor.robot_available:
+            return
+        robot = self._robot
+        if robot is not None and robot.job is not None:
+            if not robot.accepted:  # it may have been taken: it stays the robot's
+                await self._feed(RobotStarted(self.clock.now()))
+            reason = f"the robot has been offline for more than {self.setup.robot_timeout:g} s"
+            self._question = RobotQuestion(robot.job, robot.object, reason, required=False)
+        await self._feed(RobotUnavailable(self.clock.now()))
 
     # ---- the executor ------------------------------------------------------------------
 
@@ -389,6 +683,8 @@ class Coordinator:
             self._apply(event, commands, timers)
             for at in timers:
                 self._arm(at)
+            if isinstance(event, _SAID):
+                self._log_line(describe(InputRecord(0, event)).removeprefix("fed: "), event.time)
 
     def _take_in(self, *, say: bool) -> None:
         """Keep what the screens need of the executor's new records (and, if ``say``, put
@@ -409,17 +705,28 @@ class Coordinator:
     def _apply(self, event: Event, commands: Sequence[Command], timers: set[float]) -> None:
         """Bring the coordinator's state up to ``event`` and its commands; the timers asked
         for are added to ``timers``. Live and in a replay alike, nothing is sent here."""
-        if isinstance(event, HumanDone) and self._human is not None:
-            if self._human.object is not None:
-                self._done[self._human.object] = Agent.HUMAN
-            self._human = None
-        elif isinstance(event, RobotDone) and self._robot is not None:
-            self._done[self._robot.object] = Agent.ROBOT
-            self._robot = None
-            if self._activity != RobotActivity.OFFLINE:
-                self._activity = RobotActivity.IDLE
-        elif isinstance(event, TimerFired):
-            timers.difference_update({at for at in timers if at <= event.time})  # they fired
+        human, robot = self._human, self._robot
+        match event:
+            case HumanDone() if human is not None:
+                if human.object is not None:
+                    self._done[human.object] = Agent.HUMAN
+                self._human = None
+            case RobotDone() if robot is not None:
+                self._done[robot.object] = Agent.ROBOT
+                self._robot_done()
+            case RobotPickLost():
+                self._robot_done()
+            case RobotStarted() if robot is not None:
+                self._robot = replace(robot, start=event.time, accepted=True)
+            case RobotUnavailable() if robot is not None and not robot.accepted:
+                self._robot = None  # given back: it was never sent
+            case WorkerChose(object=object_id):
+                if human is not None and human.object == object_id:
+                    self._human = None
+                if robot is not None and robot.object == object_id:
+                    self._robot = None
+            case TimerFired():
+                timers.difference_update({at for at in timers if at <= event.time})  # fired
         for command in commands:
             match command:
                 case ChangeBox(time=t, nominal_duration=nominal):
@@ -441,9 +748,18 @@ class Coordinator:
             self._kit_start = event.time
             self._done = {}
 
-    def _show_human(self, object_id: str | None, x: float, t: float, nominal: float) -> None:
+    def _robot_done(self) -> None:
+        self._robot = None
+        self._holding = False
+        if self._activity != RobotActivity.OFFLINE:
+            self._activity = RobotActivity.IDLE
+
+    def _next_token(self) -> int:
         self._token = (self._token + 1) % 1_000_000_000
-        self._human = HumanTask(self._token, object_id, x, t, self.clock.now(), nominal)
+        return self._token
+
+    def _show_human(self, object_id: str | None, x: float, t: float, nominal: float) -> None:
+        self._human = HumanTask(self._next_token(), object_id, x, t, self.clock.now(), nominal)
 
     def _arm(self, at: float) -> None:
         if at not in self._timers:
@@ -451,19 +767,34 @@ class Coordinator:
                 at, functools.partial(self._inputs.put_nowait, _Timer(at))
             )
 
+    def _box_ready(self) -> bool:
+        return self.executor is not None and self.executor.box_change_end is not None
+
     # ---- the robot ---------------------------------------------------------------------
 
     def _send_robot_pick(self) -> None:
-        """Hand the robot its pick, unless it would cross the worker's task under way.
+        """Hand the robot its pick, unless it would cross the worker's task under way, or
+        the box is not changed yet and the controller cannot wait above it.
 
         Only while the link is up: the crossing is checked against the worker's task at the
         moment the pick goes out, and the job number is then final (after the controller's
         last job). A pick decided while the link is down goes out when it is back.
         """
         robot = self._robot
-        if robot is None or robot.job is not None or self._fault or not self.link.connected:
+        box_ready = self._box_ready()
+        if robot is not None and robot.job is not None and box_ready:
+            self.link.place()  # the box is changed: the object may go in
+        if robot is None or robot.job is not None or self._question is not None:
+            return
+        if self._fault or not self.link.connected:
             return
         time, kit = self._stamp()
+        if not box_ready and not self.link.holds:
+            if not self._box_hold:
+                self._box_hold = True
+                self._note(BoxHoldNote(time, kit, robot.object))
+            return
+        self._box_hold = False
         clear, hold = self._interlock.clear(robot, self._human, time=time, kit=kit)
         if hold is not None:
             self._note(hold)
@@ -472,9 +803,9 @@ class Coordinator:
         job = self.link.next_job  # noted before the line goes out: a coordinator killed
         self._note(RobotJobNote(time, kit, job, robot.object))  # in between resumes with
         try:  # the pick taken over, not sent a second time
-            sent = self.link.pick(robot.object)
+            sent = self.link.pick(robot.object, place=box_ready)
         except (RobotBusyError, ValueError) as exc:
-            self._set_fault(f"cannot send object {robot.object} to the robot: {exc}")
+            self._set_fault(f"cannot send object {robot.object} to the robot", detail=str(exc))
             return
         self._robot = replace(robot, job=sent)
         if sent != job:
@@ -490,7 +821,7 @@ class Coordinator:
     def _note(self, note: CellNote) -> None:
         """Record something the coordinator did (not an executor input) and show it."""
         self._log_line(describe(note), note.time)
-        if self.writer is None or self.executor is None:
+        if self.writer is None or self.executor is None or not self._leased:
             return
         try:
             self.writer.record(note)
@@ -510,16 +841,18 @@ class Coordinator:
         self.finished.set()
         self._log_line("every kit is done")
 
-    def _set_fault(self, reason: str) -> None:
+    def _set_fault(self, reason: str, *, detail: str = "") -> None:
+        """Stop the run: ``reason`` in plain words for the worker, ``detail`` (the error
+        behind it) for the log, the store and the supervisor."""
         if self._fault:
             return
         self._fault = reason
         self._human = None
-        log.error("fault: %s", reason)
-        self._note(FaultNote(*self._stamp(), reason))
-        if self.writer is not None:
+        log.error("fault: %s%s", reason, f" ({detail})" if detail else "")
+        self._note(FaultNote(*self._stamp(), reason, detail))
+        if self.writer is not None and self._leased:
             with contextlib.suppress(Exception):
-                self.writer.fail(reason)
+                self.writer.fail(f"{reason}: {detail}" if detail else reason)
         self.finished.set()
 
     # ---- views -------------------------------------------------------------------------
@@ -530,6 +863,7 @@ class Coordinator:
         kit = executor.kit if executor is not None else -1
         upcoming = executor.next_pick(Agent.HUMAN) if executor is not None else None
         stats = self.link.stats
+        running = executor is not None and not self._fault
         return CellSnapshot(
             version=self._version,
             run=self.run_id,
@@ -546,7 +880,7 @@ class Coordinator:
             next_human_pick=upcoming.object if upcoming is not None else None,
             human=self._human,
             robot=self._robot,
-            held=self._interlock.holding,
+            held=self._interlock.holding or self._box_hold,
             done=dict(self._done),
             fault=self._fault,
             link=LinkState(
@@ -556,25 +890,88 @@ class Coordinator:
                 problem=stats.problem,
                 refused=stats.refused,
                 last_refused=tuple(f"{r.reason}: {r.line}" for r in stats.last_refused),
+                version=self.link.version if self.link.connected else 0,
+                holding=self._holding,
             ),
             kit_start=self._kit_start,
             now=self.clock.now(),
             picks=tuple(self._kit_picks),
             finished_kits=tuple(self._kits_done),
             events=tuple(self._log),
+            awaiting_start=self._awaiting_start and self._between_kits and running,
+            start_token=self._start_token,
+            box_change_end=executor.box_change_end if executor is not None else None,
+            robot_available=executor is None or executor.robot_available,
+            question=self._question,
+            may_give=self._may_give() if running else None,
+            may_take=self._may_take() if running else None,
+            owner=self.owner.name,
         )
 
+    def _may_give(self) -> str | None:
+        human = self._human
+        if human is None or human.object is None:
+            return None
+        return human.object if not self._choice_problem(human.object, Agent.ROBOT) else None
+
+    def _may_take(self) -> str | None:
+        """The robot's next pick not started: its pick not sent yet, else its next one."""
+        assert self.executor is not None
+        robot = self._robot
+        if robot is not None and robot.job is None:
+            candidate: str | None = robot.object
+        else:
+            upcoming = self.executor.next_pick(Agent.ROBOT)
+            candidate = upcoming.object if upcoming is not None else None
+        if candidate is None or self._choice_problem(candidate, Agent.HUMAN):
+            return None
+        return candidate
+
     def _publish(self) -> None:
-        self._version += 1
-        self.worker_views.publish(views.worker_view(self.snapshot()))
+        """Push the screens that changed (the worker's version grows with each change)."""
+        snapshot = self.snapshot()
+        worker = views.worker_view(snapshot)
+        if _unversioned(worker) != _unversioned(self.worker_views.value):
+            self._version += 1
+            worker = worker.model_copy(update={"version": self._version})
+            self.worker_views.publish(worker)
+        supervisor = views.supervisor_view(snapshot).model_copy(update={"worker": worker})
+        if _timeless(supervisor) != _timeless(self.supervisor_views.value):
+            self.supervisor_views.publish(supervisor)
+        link = views.link_view(snapshot)
+        if link != self.link_views.value:
+            self.link_views.publish(link)
 
     def supervisor_view(self) -> SupervisorView:
         """The supervisor's screen, as of now."""
         return views.supervisor_view(self.snapshot())
 
     async def gantt_svg(self) -> str:
-        """The live Gantt chart of the kit under way, drawn off the event loop."""
+        """The live Gantt chart of the kit under way, drawn off the event loop (for reports
+        and tools: the supervisor's page draws its own from `views.chart`)."""
         return await asyncio.to_thread(live_gantt_svg, kit_so_far(self.snapshot()))
+
+
+def _unversioned(view: WorkerView) -> WorkerView:
+    return view.model_copy(update={"version": 0})
+
+
+def _timeless(view: SupervisorView) -> SupervisorView:
+    """The supervisor's view but for what moves all the time (the clock, the flange: the
+    page runs the clock on, the link's stream has the flange)."""
+    robot = view.worker.robot.model_copy(update={"x": None, "marker": None})
+    worker = view.worker.model_copy(update={"version": 0, "robot": robot})
+    chart = view.chart.model_copy(update={"now": 0.0})
+    return view.model_copy(update={"now": 0.0, "worker": worker, "chart": chart})
+
+
+def _answer(item: _Input, *, refused: str) -> None:
+    """Answer an input that waits for one, when it cannot be taken."""
+    match item:
+        case _Press(answer=answer) if answer is not None and not answer.done():
+            answer.set_result(PressResult.NOTHING_TO_CONFIRM)
+        case _Choice(answer=answer) | _Resolve(answer=answer) if not answer.done():
+            answer.set_result(refused)
 
 
 def latest_live_run(store: RunStore, station: str) -> int | None:
@@ -585,6 +982,9 @@ def latest_live_run(store: RunStore, station: str) -> int | None:
     return None
 
 
-def interrupt(store: RunStore, run_id: int, note: str) -> None:
-    """Mark a live run as interrupted, so that it is not resumed."""
+def interrupt(store: RunStore, run_id: int, note: str, owner: Owner, now: float) -> None:
+    """Mark a live run as interrupted, so that it is not resumed (`LeaseHeldError` if a
+    coordinator drives it)."""
+    store.acquire_lease(run_id, owner, now)
     store.writer(run_id).fail(note, status=RunStatus.INTERRUPTED)
+    store.release_lease(run_id, owner)

@@ -112,7 +112,7 @@ class RobotDriver:
         self.status: Status | None = None
         self.controller: str | None = None
         self._pending: PendingPick | None = None
-        self._versions = VERSIONS  # to try, the first one first
+        self._versions: tuple[int, ...] = VERSIONS  # to try, the first one first
         self.version = 0  # the session's protocol version; 0 while the link is down
         self._reported_job: int | None = None  # the last job the controller reported
         self._last_job = 0

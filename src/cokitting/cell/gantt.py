@@ -1,10 +1,11 @@
-"""The supervisor's live Gantt chart: the kit so far and the plan for the rest of it.
+"""The live Gantt chart as a picture: the kit so far and the plan for the rest of it.
 
-Drawn with the plan chart's own timeline (`plots.gantt.draw_timeline`): what has been
-picked and what is under way (up to its expected end) are grey blocks labelled with their
-object, also on the rack-position axis; the picks still planned are coloured by agent as
-in every plan chart, and a line marks now. `kit_so_far` makes the chart's data from a
-snapshot of the coordinator's state.
+The supervisor's page draws the chart itself from `views.chart` (the server sends data,
+not pictures); this server-side drawing of the same data, with the plan chart's own
+timeline (`plots.gantt.draw_timeline`), is for reports and tools (``/api/gantt.svg``),
+off the screens' hot path. What has been picked and what is under way (up to its expected
+end) are grey blocks labelled with their object, also on the rack-position axis; the picks
+still planned are coloured by agent as in every plan chart, and a line marks now.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 from matplotlib.figure import Figure
 
 from cokitting.cell.snapshot import CellSnapshot
-from cokitting.cell.views import planned_picks
+from cokitting.cell.views import ChartBlock, chart
 from cokitting.model import Agent, Pick
 from cokitting.plots.figures import figure_svg
 from cokitting.plots.gantt import Block, draw_timeline
@@ -58,40 +59,29 @@ def task_block(
 ) -> Block:
     """A task under way: the box change (``object_id`` None) or a pick at ``x``, from its
     start to its expected ``end``, or to now if it runs late."""
-    label = "box change" if object_id is None else f"{object_id} …"
-    return Block(agent, start, max(now, end, start + 0.1), label, x)
+    return Block(agent, start, max(now, end, start + 0.1), _label(object_id), x)
+
+
+def _pick(block: ChartBlock) -> Pick:
+    assert block.object is not None
+    return Pick(object=block.object, agent=block.agent, start=block.start, end=block.end)
 
 
 def kit_so_far(cell: CellSnapshot) -> KitSoFar:
-    """The chart of the kit under way: its picks done, its tasks under way, the plan's rest."""
-    now = cell.now - cell.kit_start
-    done = [
-        Pick(
-            object=p.object,
-            agent=p.agent,
-            start=p.start - cell.kit_start,
-            end=p.end - cell.kit_start,
-        )
-        for p in cell.picks
-    ]
+    """The chart of the kit under way (`views.chart`), as the drawing takes it."""
+    view = chart(cell)
+    done = [_pick(b) for b in view.blocks if b.state == "done" and b.object is not None]
+    planned = [_pick(b) for b in view.blocks if b.state == "planned"]
     under_way = [
-        task_block(
-            agent,
-            task.object,
-            x=None if task.object is None else task.x,
-            start=task.start - cell.kit_start,
-            end=task.start + task.nominal - cell.kit_start,
-            now=now,
-        )
-        for agent, task in ((Agent.HUMAN, cell.human), (Agent.ROBOT, cell.robot))
-        if task is not None
+        Block(b.agent, b.start, b.end, "box change ✓", None)
+        if b.state == "done"
+        else task_block(b.agent, b.object, x=b.x, start=b.start, end=b.end, now=view.now)
+        for b in view.blocks
+        if b.state == "under_way" or (b.state == "done" and b.object is None)
     ]
-    planned = [
-        Pick(object=p.object, agent=p.agent, start=p.start, end=p.end) for p in planned_picks(cell)
-    ]
-    title = f"kit {cell.kit + 1} of {cell.kits}"
-    if cell.plan is not None:
-        plan = cell.plan
-        title += f" — plan {plan.number} ({plan.cause.value}, {plan.schedule.status.value})"
     x_of = {o.id: o.x for o in cell.objects}
-    return KitSoFar(x_of, done, under_way, planned, now, title)
+    return KitSoFar(x_of, done, under_way, planned, view.now, view.title)
+
+
+def _label(object_id: str | None) -> str:
+    return "box change" if object_id is None else f"{object_id} …"

@@ -146,6 +146,7 @@ class RobotLink(Protocol):
 
     events: asyncio.Queue[LinkEvent]
     stats: LinkStats
+    version: int  # the protocol version of the session (0 while the link is down)
 
     def start(self) -> None:
         """Begin connecting (and keep connecting until `close`)."""
@@ -163,7 +164,7 @@ class RobotLink(Protocol):
     def holds(self) -> bool:
         """The controller can wait above the box until `place` (protocol version 2)."""
 
-    def pick(self, object_id: str, *, place: bool) -> int:
+    def pick(self, object_id: str, *, place: bool = True) -> int:
         """Ask for a pick of ``object_id`` (sent now if the link is up, else once it is);
         its job number at once. ``place``: the box is ready for it (else the robot holds
         above the box until `place`). `RobotBusyError` while a pick is pending,
@@ -172,7 +173,9 @@ class RobotLink(Protocol):
     def place(self) -> None:
         """The box is ready: the pending pick's object may go in."""
 
-    def adopt(self, job: int, object_id: str, *, accepted: bool, place: bool) -> None:
+    def adopt(
+        self, job: int, object_id: str, *, accepted: bool = False, place: bool = True
+    ) -> None:
         """Take over a pick asked for before a restart (``accepted`` by the controller, or
         not known to be), so that its end is reported."""
 
@@ -229,7 +232,7 @@ class FakeRobotLink:
     def holds(self) -> bool:
         return self._up and self.version >= 2
 
-    def pick(self, object_id: str, *, place: bool) -> int:
+    def pick(self, object_id: str, *, place: bool = True) -> int:
         if self._pending is not None:
             raise RobotBusyError(f"object {object_id}: job {self._pending.job} has not finished")
         if not valid_object_id(object_id):
@@ -246,7 +249,9 @@ class FakeRobotLink:
             if self._pending.sent:
                 self.placed.append(self._pending.job)
 
-    def adopt(self, job: int, object_id: str, *, accepted: bool, place: bool) -> None:
+    def adopt(
+        self, job: int, object_id: str, *, accepted: bool = False, place: bool = True
+    ) -> None:
         if self._pending is not None:
             raise RobotBusyError(f"job {self._pending.job} is already pending")
         self._pending = _Pick(job, object_id, sent=True, place=place, accepted=accepted)

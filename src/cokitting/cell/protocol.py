@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 #: The protocol version this module speaks first.
 VERSION = 2
 #: Every version it speaks, newest first: the client falls back to the next on ERROR VERSION.
-VERSIONS = (2, 1)
+VERSIONS: tuple[int, ...] = (2, 1)
 #: The longest line either side may send, without its line ending.
 MAX_LINE = 96
 #: The largest integer a token may hold (PDL2 INTEGERs are 32-bit).

@@ -1,6 +1,12 @@
 """The whole live cell in one process: the coordinator, its web server, the robot link, and,
 with the embedded simulator, the robot controller too. `cokit cell` runs it; the tests and
-the benchmark run the same thing."""
+the benchmark run the same thing.
+
+It starts in an order that leaves nothing behind when it cannot: the web port is bound,
+the run to resume is looked up (and refused if another coordinator drives it), the robot
+is reached, and only then is a run created (or resumed) and the screens served. A failed
+start raises `CellStartError`, one sentence.
+"""
 
 from __future__ import annotations
 
@@ -8,17 +14,20 @@ import asyncio
 import contextlib
 import logging
 import socket
+import time
 from dataclasses import dataclass, field
 
 import uvicorn
 
 from cokitting.cell.coordinator import Coordinator, interrupt, latest_live_run
 from cokitting.cell.driver import DriverTiming, RobotDriver
+from cokitting.cell.link import RobotLink
+from cokitting.cell.resume import ResumeError
 from cokitting.cell.robot_sim import Reachable, RobotSimulator
 from cokitting.cell.setup import CellSetup
 from cokitting.cell.web.app import create_app
 from cokitting.execution import Planner
-from cokitting.store import RunStore
+from cokitting.store import LeaseHeldError, Owner, RunStore, StoreError
 
 log = logging.getLogger(__name__)
 
@@ -64,17 +73,42 @@ def listening_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
+class CellStartError(RuntimeError):
+    """The cell cannot start; the message says why in one sentence, naming the option."""
+
+
+async def reach(link: RobotLink, seconds: float) -> bool:
+    """Whether the link comes up within ``seconds``."""
+    deadline = time.monotonic() + seconds
+    while not link.connected:
+        if time.monotonic() >= deadline:
+            return False
+        await asyncio.sleep(0.02)
+    return True
+
+
+def _held(error: LeaseHeldError) -> str:
+    return f"{error}: stop that coordinator, or start again once its lease has run out"
+
+
 class LiveCell:
     """Start with `start`, then `close`; `url` is where the worker's screen is."""
 
     def __init__(
-        self, setup: CellSetup, options: CellOptions, store: RunStore, planner: Planner
+        self,
+        setup: CellSetup,
+        options: CellOptions,
+        store: RunStore,
+        planner: Planner,
+        owner: Owner | None = None,
     ) -> None:
         self.setup = setup
         self.options = options
         self.store = store
         self.planner = planner
+        self.owner = owner or Owner.this_process()
         self.simulator: RobotSimulator | None = None
+        self.driver: RobotDriver | None = None
         self.coordinator: Coordinator | None = None
         self.server: uvicorn.Server | None = None
         self.resumed: int | None = None
@@ -87,23 +121,55 @@ class LiveCell:
         return f"http://{host}:{port}"
 
     async def start(self) -> None:
-        robot = self.options.robot
-        if isinstance(robot, EmbeddedRobot):
-            self.simulator = RobotSimulator(
-                robot.reachable,
-                robot.home_x,
-                time_scale=1 / robot.speed,
-                status_period=robot.status_period,
-            )
-            host, port = await self.simulator.start("127.0.0.1", 0)
-            address = RobotAddress(host, port)
-        else:
-            address = robot
-        resume = await asyncio.to_thread(self._run_to_resume)
+        """Bind the port, look up the run, reach the robot, then begin (or resume) the run
+        and serve; `CellStartError` (nothing left behind) when one of them cannot be."""
+        options = self.options
+        try:
+            sock = listening_socket(options.host, options.port)
+        except OSError as exc:
+            reason = exc.strerror or str(exc)
+            raise CellStartError(
+                f"--host/--port: cannot serve on {options.host}:{options.port}: {reason}"
+            ) from None
+        try:
+            await self._start(sock)
+        except BaseException:
+            sock.close()
+            await self.close()
+            raise
+
+    async def _start(self, sock: socket.socket) -> None:
+        address = await self._robot_address()
+        try:
+            resume = await asyncio.to_thread(self._run_to_resume)
+        except LeaseHeldError as exc:
+            raise CellStartError(_held(exc)) from None
+        except StoreError as exc:
+            raise CellStartError(f"--db: {exc}") from None
         self.resumed = resume
-        driver = RobotDriver(address.host, address.port, self.options.timing)
-        self.coordinator = Coordinator(self.setup, driver, self.store, self.planner, resume=resume)
-        await self.coordinator.start()
+        self.driver = RobotDriver(address.host, address.port, self.options.timing)
+        self.driver.start()
+        wait = self.setup.robot_timeout
+        if resume is not None:  # a run under way goes on, with the robot or without
+            wait = min(wait, self.options.timing.connect_timeout)
+        if not await reach(self.driver, wait) and resume is None:
+            raise CellStartError(
+                f"--robot: cannot reach the robot at {address.host}:{address.port} within "
+                f"{wait:g} s ({self.driver.stats.problem}); no run was started"
+            )
+        self.coordinator = Coordinator(
+            self.setup, self.driver, self.store, self.planner, resume=resume, owner=self.owner
+        )
+        try:
+            await self.coordinator.start()
+        except LeaseHeldError as exc:
+            self.coordinator = None
+            raise CellStartError(_held(exc)) from None
+        except (ResumeError, StoreError) as exc:
+            self.coordinator = None
+            raise CellStartError(
+                f"cannot resume the station's last run: {exc}; start anew with --fresh"
+            ) from None
         config = uvicorn.Config(
             create_app(self.coordinator),
             host=self.options.host,
@@ -113,18 +179,41 @@ class LiveCell:
             lifespan="off",
         )
         self.server = uvicorn.Server(config)
-        sock = listening_socket(self.options.host, self.options.port)
         self._serving = asyncio.create_task(self.server.serve(sockets=[sock]), name="web")
         while not self.server.started:
             if self._serving.done():
                 await self._serving  # it failed: raise its error
-                raise OSError(f"the web server on {self.options.host}:{self.options.port} stopped")
+                raise CellStartError(
+                    f"--host/--port: the web server on {self.options.host}:"
+                    f"{self.options.port} stopped"
+                )
             await asyncio.sleep(0.02)
 
+    async def _robot_address(self) -> RobotAddress:
+        robot = self.options.robot
+        if not isinstance(robot, EmbeddedRobot):
+            return robot
+        self.simulator = RobotSimulator(
+            robot.reachable,
+            robot.home_x,
+            time_scale=1 / robot.speed,
+            status_period=robot.status_period,
+        )
+        host, port = await self.simulator.start("127.0.0.1", 0)
+        return RobotAddress(host, port)
+
     def _run_to_resume(self) -> int | None:
+        """The station's unfinished live run, unless a fresh one is asked for (which marks
+        it interrupted); `LeaseHeldError` when another coordinator drives it."""
         run = latest_live_run(self.store, self.setup.station)
-        if run is not None and self.options.fresh:
-            interrupt(self.store, run, "a fresh run was started instead")
+        if run is None:
+            return None
+        now = time.time()
+        lease = self.store.lease(run, now)
+        if lease is not None and lease.owner.token != self.owner.token:
+            raise LeaseHeldError(run, lease, now)
+        if self.options.fresh:
+            interrupt(self.store, run, "a fresh run was started instead", self.owner, now)
             return None
         return run
 
@@ -147,5 +236,7 @@ class LiveCell:
                 await self._serving
         if self.coordinator is not None:
             await self.coordinator.close()
+        elif self.driver is not None:
+            await self.driver.close()
         if self.simulator is not None:
             await self.simulator.close()

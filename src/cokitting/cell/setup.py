@@ -13,6 +13,8 @@ from cokitting.store import RunConfig
 
 #: After an instruction appears, a press is taken for a bounce or a double press this long.
 DEFAULT_PRESS_GUARD = 0.5
+#: How long the robot may be out of reach before the kit is planned without it [s].
+DEFAULT_ROBOT_TIMEOUT = 10.0
 
 
 @dataclass(frozen=True)
@@ -20,7 +22,9 @@ class CellSetup:
     """What a live run makes and how: the kits, the executor's settings, the rack drawing.
 
     ``config`` is what the store records of the set-up. ``press_guard`` is how long after
-    an instruction appears a press is ignored as a bounce or a double press.
+    an instruction appears a press is ignored as a bounce or a double press;
+    ``robot_timeout`` how long the robot may be out of reach before the kit is planned
+    without it; ``autostart``: the first kit starts at once, not on the worker's START.
     """
 
     station: str
@@ -29,6 +33,8 @@ class CellSetup:
     rack: RackLayout
     config: RunConfig = field(default_factory=RunConfig)
     press_guard: float = DEFAULT_PRESS_GUARD
+    robot_timeout: float = DEFAULT_ROBOT_TIMEOUT
+    autostart: bool = False
 
 
 def rack_layout(station: Station) -> RackLayout:
@@ -56,6 +62,8 @@ def cell_setup(
     kits: int | None = None,
     seed: int = 0,
     press_guard: float = DEFAULT_PRESS_GUARD,
+    robot_timeout: float = DEFAULT_ROBOT_TIMEOUT,
+    autostart: bool = False,
 ) -> CellSetup:
     """The live run of ``station``: its kit orders (``kits`` of them, drawn with ``seed`` when
     they are random), the executor's settings and the rack; `StationError` if an object's
@@ -85,4 +93,6 @@ def cell_setup(
         rack=rack_layout(station),
         config=config,
         press_guard=press_guard,
+        robot_timeout=robot_timeout,
+        autostart=autostart,
     )

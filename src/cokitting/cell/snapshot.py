@@ -41,7 +41,8 @@ class HumanTask:
 
 @dataclass(frozen=True)
 class RobotTask:
-    """The robot's pick under way; ``job`` is set once it is handed to the link."""
+    """The robot's pick under way; ``job`` is set once it is handed to the link,
+    ``accepted`` once its controller took it (``start`` is then when it did)."""
 
     object: str
     x: float
@@ -49,6 +50,19 @@ class RobotTask:
     start: float
     nominal: float = 0.0
     job: int | None = None
+    accepted: bool = False
+
+
+@dataclass(frozen=True)
+class RobotQuestion:
+    """The robot's pick whose end the link cannot tell: the supervisor is to say whether
+    its object is in the box (``required``: the robot forgot it; else offered while the
+    robot has been offline for longer than the robot timeout)."""
+
+    job: int
+    object: str
+    reason: str
+    required: bool
 
 
 @dataclass(frozen=True)
@@ -59,6 +73,8 @@ class LinkState:
     problem: str  # why the link is not up ("" when it is)
     refused: int  # lines refused so far
     last_refused: tuple[str, ...]
+    version: int = 0  # the protocol version spoken (0 while down)
+    holding: bool = False  # the robot waits above the box
 
 
 @dataclass(frozen=True)
@@ -89,3 +105,11 @@ class CellSnapshot:
     picks: tuple[ExecutedPick, ...]  # the kit's picks done
     finished_kits: tuple[KitRecord, ...]
     events: tuple[str, ...]  # the latest lines of the supervisor's event list
+    awaiting_start: bool = False  # the kit waits for the worker's START
+    start_token: int | None = None  # what a press of START names
+    box_change_end: float | None = None  # of the kit under way
+    robot_available: bool = True  # the plans count on the robot
+    question: RobotQuestion | None = None
+    may_give: str | None = None  # the worker's pick the robot may take ("Robot, take it")
+    may_take: str | None = None  # the robot's pick not started the worker may take
+    owner: str = ""  # the coordinator driving the run (its lease)

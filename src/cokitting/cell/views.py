@@ -1,10 +1,11 @@
-"""What the screens show, as data: the worker's view and the supervisor's.
+"""What the screens show, as data: the worker's view, the supervisor's and the robot link's.
 
-`worker_view` and `supervisor_view` make them from a snapshot of the coordinator's state;
-the coordinator pushes them to the browsers as JSON and the pages only render them. Each
-view carries a ``version`` that grows with every change, and the worker's instruction
-carries a ``token``: a press of "done" names the token of the instruction it confirms, so
-that a double press cannot confirm the next one.
+`worker_view`, `supervisor_view` and `link_view` make them from a snapshot of the
+coordinator's state; the coordinator pushes them to the browsers as JSON when they change
+and the pages only render them (the supervisor's Gantt chart is drawn in the page from
+`chart`). The worker's view carries a ``version`` that grows with every change, and its
+instruction a ``token``: a press of "done" names the token of the instruction it confirms,
+so that a double press cannot confirm the next one.
 """
 
 from __future__ import annotations
@@ -15,13 +16,14 @@ from enum import StrEnum
 from pydantic import BaseModel, ConfigDict
 
 from cokitting.cell.rack import marker_x
-from cokitting.cell.snapshot import CellSnapshot, RobotActivity
+from cokitting.cell.snapshot import CellSnapshot, RobotActivity, RobotQuestion
 from cokitting.execution import Cause, Mode, RunMetrics
 from cokitting.model import Agent, Status
 
 
 class Instruction(StrEnum):
     CONNECTING = "connecting"  # the run has not started yet
+    START = "start"  # the kit begins when the worker presses START
     BOX = "box"  # change the box, then press done
     PICK = "pick"  # pick this object, then press done
     WAIT = "wait"  # nothing to do now (the robot is in the way, or the kit is the robot's)
@@ -54,6 +56,7 @@ class RobotView(_View):
     x: float | None
     marker: float | None  # the robot's marker on the rack drawing (SVG units)
     held: str | None  # a pick the coordinator holds back by the last interlock check
+    available: bool = True  # the plans count on the robot
 
 
 class WorkerView(_View):
@@ -72,6 +75,8 @@ class WorkerView(_View):
     total: int
     objects: tuple[KitObjectView, ...]
     robot: RobotView
+    give: str | None = None  # the pick shown, which the robot may take ("Robot, take it")
+    take: str | None = None  # the robot's next pick not started, the worker may take it
 
 
 class PlannedPick(_View):
@@ -92,27 +97,74 @@ class KitIndices(_View):
     cost: float
 
 
+class ChartBlock(_View):
+    """A block of the live Gantt chart: a pick (or, ``object`` None, the box change)."""
+
+    object: str | None
+    agent: Agent
+    start: float  # seconds from the kit's start
+    end: float  # a task under way: its expected end (drawn on to now if it runs late)
+    x: float | None  # its rack position (None: the box change)
+    state: str  # done, under_way or planned
+
+
+class ChartView(_View):
+    """The data of the supervisor's live Gantt chart of the kit under way, drawn in the page."""
+
+    title: str
+    now: float  # seconds from the kit's start
+    rack_length: float
+    blocks: tuple[ChartBlock, ...]
+
+
+class QuestionView(_View):
+    """A robot pick whose end only the supervisor can tell: is its object in the box?"""
+
+    job: int
+    object: str
+    reason: str
+    required: bool  # the run's robot picks wait for the answer
+
+
 class SupervisorView(_View):
-    """The supervisor's screen: the worker's view, the plan, the indices so far, the link."""
+    """The supervisor's screen: the worker's view, the plan and its chart, the indices so
+    far, a question about the robot's pick if there is one. The robot link comes apart,
+    on its own stream (`LinkView`)."""
 
     worker: WorkerView
     mode: Mode
     alpha: float
     station: str
+    owner: str  # the coordinator driving the run
     plan_number: int | None
     plan_cause: Cause | None
     plan_status: Status | None
     plan_solve_ms: float | None
     plan: tuple[PlannedPick, ...]
+    chart: ChartView
     now: float  # seconds from the kit's start
     kits_done: tuple[KitIndices, ...]
     productivity: float | None  # Λ, objects per second
     strain: float | None  # E
     cost: float | None  # Δ
-    link_problem: str  # why the robot link is not up ("" when it is)
+    robot_available: bool
+    question: QuestionView | None
+    events: tuple[str, ...]
+
+
+class LinkView(_View):
+    """The robot link as the supervisor sees it."""
+
+    connected: bool
+    state: RobotActivity
+    object: str | None
+    x: float | None
+    version: int  # the protocol version spoken, 0 while down
+    problem: str  # why it is not up ("" when it is)
     refused_lines: int
     last_refused: tuple[str, ...]
-    events: tuple[str, ...]
+    held: str | None  # a pick held back by the interlock
+    holding: bool  # the robot waits above the box
 
 
 _DONE = {Agent.HUMAN: ObjectState.DONE_HUMAN, Agent.ROBOT: ObjectState.DONE_ROBOT}
@@ -137,9 +189,16 @@ def kit_objects(cell: CellSnapshot) -> tuple[KitObjectView, ...]:
 
 
 def _wait_message(cell: CellSnapshot, next_object: str | None) -> str:
+    """What the worker waits for: said as it is (a pick is "picking" only once the robot's
+    controller took it)."""
     then = f"; then pick {next_object}." if next_object else "."
-    if cell.robot is not None:
-        return f"Wait: the robot is picking {cell.robot.object}{then}"
+    robot = cell.robot
+    if cell.question is not None and (robot is None or robot.object == cell.question.object):
+        return f"Wait: the supervisor is checking the robot's pick of {cell.question.object}{then}"
+    if robot is not None and robot.accepted:
+        return f"Wait: the robot is picking {robot.object}{then}"
+    if robot is not None:
+        return f"Wait: the robot is to pick {robot.object}{then}"
     if next_object:
         return f"Wait for the robot{then}"
     return "Wait: the robot is finishing the kit."
@@ -155,6 +214,9 @@ def worker_view(cell: CellSnapshot) -> WorkerView:
         instruction, message = Instruction.FAULT, f"Stop: {cell.fault}. Call the supervisor."
     elif not cell.started:
         instruction, message = Instruction.CONNECTING, "Starting…"
+    elif cell.awaiting_start:
+        instruction, token = Instruction.START, cell.start_token
+        message = f"Press START when you are ready for kit {cell.kit + 2}."
     elif cell.finished:
         instruction, message = Instruction.FINISHED, f"All {cell.kits} kits are done. Thank you!"
     elif human is not None and human.object is None:
@@ -169,6 +231,8 @@ def worker_view(cell: CellSnapshot) -> WorkerView:
     link = cell.link
     if not link.connected and instruction not in (Instruction.FINISHED, Instruction.FAULT):
         message += " The robot is offline; reconnecting."
+        if not cell.robot_available:
+            message += " Its picks are planned for you meanwhile."
     label = ""
     if object_id is not None:
         with contextlib.suppress(KeyError):
@@ -183,7 +247,7 @@ def worker_view(cell: CellSnapshot) -> WorkerView:
         object=object_id,
         label=label,
         message=message,
-        kit=cell.kit + 1 if cell.started else 0,
+        kit=cell.kit + 1 if cell.started and not cell.awaiting_start else 0,
         kits=cell.kits,
         done=sum(1 for o in objects if o.state in _DONE.values()),
         total=len(objects),
@@ -195,7 +259,10 @@ def worker_view(cell: CellSnapshot) -> WorkerView:
             x=link.x,
             marker=None if link.x is None else marker_x(cell.rack, link.x),
             held=robot.object if robot is not None and cell.held else None,
+            available=cell.robot_available,
         ),
+        give=cell.may_give if instruction == Instruction.PICK else None,
+        take=cell.may_take if instruction in (Instruction.PICK, Instruction.WAIT) else None,
     )
 
 
@@ -222,6 +289,65 @@ def planned_picks(cell: CellSnapshot) -> tuple[PlannedPick, ...]:
     )
 
 
+def chart(cell: CellSnapshot) -> ChartView:
+    """The live Gantt chart of the kit under way: its box change and picks done, its tasks
+    under way, the plan's rest; times from the kit's start."""
+    origin = cell.kit_start
+    now = cell.now - origin
+    x_of = {o.id: o.x for o in cell.objects}
+    blocks: list[ChartBlock] = []
+    if cell.box_change_end is not None:
+        end = cell.box_change_end - origin
+        blocks.append(
+            ChartBlock(object=None, agent=Agent.HUMAN, start=0.0, end=end, x=None, state="done")
+        )
+    blocks += [
+        ChartBlock(
+            object=p.object,
+            agent=p.agent,
+            start=p.start - origin,
+            end=p.end - origin,
+            x=p.x,
+            state="done",
+        )
+        for p in cell.picks
+    ]
+    for agent, task in ((Agent.HUMAN, cell.human), (Agent.ROBOT, cell.robot)):
+        if task is None:
+            continue
+        start = task.start - origin
+        blocks.append(
+            ChartBlock(
+                object=task.object,
+                agent=agent,
+                start=start,
+                end=start + task.nominal,
+                x=None if task.object is None else x_of.get(task.object, task.x),
+                state="under_way",
+            )
+        )
+    blocks += [
+        ChartBlock(object=p.object, agent=p.agent, start=p.start, end=p.end, x=p.x, state="planned")
+        for p in planned_picks(cell)
+    ]
+    title = f"kit {cell.kit + 1} of {cell.kits}"
+    if cell.plan is not None:
+        plan = cell.plan
+        title += f" — plan {plan.number} ({plan.cause.value}, {plan.schedule.status.value})"
+    return ChartView(title=title, now=now, rack_length=cell.rack.length, blocks=tuple(blocks))
+
+
+def _question(question: RobotQuestion | None) -> QuestionView | None:
+    if question is None:
+        return None
+    return QuestionView(
+        job=question.job,
+        object=question.object,
+        reason=question.reason,
+        required=question.required,
+    )
+
+
 def supervisor_view(cell: CellSnapshot) -> SupervisorView:
     """The supervisor's screen."""
     plan = cell.plan
@@ -244,18 +370,36 @@ def supervisor_view(cell: CellSnapshot) -> SupervisorView:
         mode=cell.mode,
         alpha=cell.alpha,
         station=cell.station,
+        owner=cell.owner,
         plan_number=plan.number if plan is not None else None,
         plan_cause=plan.cause if plan is not None else None,
         plan_status=plan.schedule.status if plan is not None else None,
         plan_solve_ms=plan.schedule.solve_seconds * 1000 if plan is not None else None,
         plan=planned_picks(cell),
+        chart=chart(cell),
         now=cell.now - cell.kit_start,
         kits_done=kits,
         productivity=metrics.productivity if some else None,
         strain=metrics.strain if some else None,
         cost=metrics.cost if some else None,
-        link_problem=cell.link.problem,
-        refused_lines=cell.link.refused,
-        last_refused=cell.link.last_refused,
+        robot_available=cell.robot_available,
+        question=_question(cell.question),
         events=cell.events,
+    )
+
+
+def link_view(cell: CellSnapshot) -> LinkView:
+    """The robot link, for the supervisor."""
+    link, robot = cell.link, cell.robot
+    return LinkView(
+        connected=link.connected,
+        state=link.activity if link.connected else RobotActivity.OFFLINE,
+        object=robot.object if robot is not None else None,
+        x=link.x,
+        version=link.version,
+        problem=link.problem,
+        refused_lines=link.refused,
+        last_refused=link.last_refused,
+        held=robot.object if robot is not None and cell.held else None,
+        holding=link.holding,
     )

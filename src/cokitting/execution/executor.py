@@ -272,9 +272,10 @@ class Executor:
         return self._robot_available
 
     @property
-    def box_changed(self) -> bool:
-        """The kit under way has its box changed: an object may go in."""
-        return self._active and self._box_change_end is not None
+    def box_change_end(self) -> float | None:
+        """When the box of the kit under way was changed (None: not yet, or no kit under
+        way); until then no object may go in."""
+        return self._box_change_end if self._active else None
 
     @property
     def pins(self) -> dict[str, Agent]:
@@ -433,7 +434,8 @@ class Executor:
                 return f"the robot has started {object_id}"
             return ""
         plan = self._plan
-        if plan is not None and plan.record.schedule.pick(object_id).agent == agent:
+        planned = [] if plan is None else plan.sequence[agent]
+        if any(p.object == object_id for p in planned):
             return f"the plan gives {object_id} to the {agent.value} already"
         return ""
 

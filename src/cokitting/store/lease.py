@@ -129,14 +129,16 @@ def _set(connection: Connection, run_id: int, value: dict[str, Any] | None) -> N
 
 def acquire(
     engine: Engine, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
-) -> None:
-    """Take the run's lease; `LeaseHeldError` when another coordinator's is alive."""
+) -> Lease | None:
+    """Take the run's lease; `LeaseHeldError` when another coordinator's is alive. Returns
+    the lease of another coordinator it took over (run out, or its process gone), if any."""
     with _connection(engine) as connection:
         lease = _locked_lease(connection, run_id)
         if lease is not None and lease.owner.token != owner.token and lease.alive(now):
             connection.rollback()
             raise LeaseHeldError(run_id, lease, now)
         _set(connection, run_id, new_lease(owner, now, seconds))
+    return lease if lease is not None and lease.owner.token != owner.token else None
 
 
 def renew(

@@ -305,10 +305,11 @@ class RunStore:
 
     def acquire_lease(
         self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
-    ) -> None:
-        """Take the run over for ``owner``; `LeaseHeldError` says who holds it, if anyone."""
+    ) -> Lease | None:
+        """Take the run over for ``owner``; `LeaseHeldError` says who holds it, if anyone.
+        Returns the run-out lease of another coordinator it took over, if any."""
         self._writable()
-        acquire(self.engine, run_id, owner, now, seconds)
+        return acquire(self.engine, run_id, owner, now, seconds)
 
     def renew_lease(
         self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS

@@ -8,7 +8,7 @@ from pathlib import Path
 import httpx
 
 from cokitting.cell.setup import cell_setup
-from cokitting.cell.views import SupervisorView, WorkerView
+from cokitting.cell.views import LinkView, SupervisorView, WorkerView
 from cokitting.execution import Mode
 from cokitting.station import Station
 from cokitting.store import RunStore
@@ -17,7 +17,7 @@ from .conftest import CellThread
 
 
 def test_pages_views_and_presses(station: Station, tmp_path: Path) -> None:
-    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=60.0)
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=60.0, autostart=True)
     store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
     with (
         CellThread(setup, station, store, speed=4.0) as cell,
@@ -53,8 +53,16 @@ def test_pages_views_and_presses(station: Station, tmp_path: Path) -> None:
                     assert pushed.run == cell.cell.coordinator.run_id
                     break
         with client.stream("GET", "/api/supervisor/events") as events:
+            named: dict[str, str] = {}
+            kind = ""
             for line in events.iter_lines():
-                if line.startswith("data: "):
-                    pushed_sv = SupervisorView.model_validate_json(line.removeprefix("data: "))
-                    assert pushed_sv.station == station.name
+                if line.startswith("event: "):
+                    kind = line.removeprefix("event: ")
+                elif line.startswith("data: "):
+                    named[kind] = line.removeprefix("data: ")
+                if {"supervisor", "link"} <= set(named):
                     break
+            pushed_sv = SupervisorView.model_validate_json(named["supervisor"])
+            assert pushed_sv.station == station.name and pushed_sv.chart.blocks
+            assert LinkView.model_validate_json(named["link"]).connected
+        assert LinkView.model_validate(client.get("/api/link").json()).connected

@@ -32,7 +32,7 @@ def shown(page: Any) -> tuple[str, str, str | None]:
 
 
 def test_a_whole_run_done_by_clicking_done(page: Any, station: Station, tmp_path: Path) -> None:
-    setup = cell_setup(station, Mode.ONLINE, kits=2, press_guard=0.0)
+    setup = cell_setup(station, Mode.ONLINE, kits=2, press_guard=0.0, autostart=True)
     store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
     with CellThread(setup, station, store, speed=4.0) as cell:
         supervisor = page.context.new_page()
@@ -84,7 +84,7 @@ def test_a_whole_run_done_by_clicking_done(page: Any, station: Station, tmp_path
 def test_done_on_the_keyboard_and_a_double_press(
     page: Any, station: Station, tmp_path: Path
 ) -> None:
-    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.4)
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.4, autostart=True)
     store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
     with CellThread(setup, station, store, speed=4.0) as cell:
         page.goto(cell.url + "/")
@@ -113,7 +113,7 @@ def test_done_on_the_keyboard_and_a_double_press(
 def test_the_screen_says_when_the_robot_is_offline(
     page: Any, station: Station, tmp_path: Path
 ) -> None:
-    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0)
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0, autostart=True)
     store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
     with CellThread(setup, station, store, speed=4.0) as cell:
         page.goto(cell.url + "/")

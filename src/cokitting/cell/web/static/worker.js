@@ -1,14 +1,23 @@
-// The worker's screen: renders the views the coordinator pushes, sends "done".
+// The worker's screen: renders the views the coordinator pushes, sends "done" and the
+// worker's say. Every press goes to the coordinator, which judges it and notes the ones it
+// ignores (a double press included); the page only keeps quiet about a double press.
 "use strict";
 (function () {
   const $ = (id) => document.getElementById(id);
   const VERBS = {
-    connecting: "Starting…", box: "Change the box", pick: "Pick", wait: "Wait",
+    connecting: "Starting…", start: "Ready?", box: "Change the box", pick: "Pick", wait: "Wait",
     finished: "All done", fault: "Stop",
   };
+  const FEEDBACK = {
+    nothing_to_confirm: "nothing to confirm",
+    too_soon: "too soon after the instruction appeared — press again",
+  };
+  //: A press this soon after an accepted one is taken for the same press, twice (ms).
+  const DOUBLE_PRESS_MS = 1000;
   let view = null;        // the latest view
+  let connected = false;  // the view stream is up
   let pending = null;     // the token of a press sent and not answered yet
-  let confirmed = null;   // the token last confirmed: pressing again is ignored here already
+  let accepted = { token: null, at: -Infinity };  // the last press the coordinator took
   let rackReady = false;
 
   fetch("/api/rack.svg").then((r) => r.text()).then((svg) => {
@@ -17,11 +26,14 @@
     if (view) render(view);
   });
 
+  function say(text) { $("feedback").textContent = text; }
+
   function render(v) {
     view = v;
-    document.body.dataset.instruction = v.instruction;
-    document.body.dataset.token = v.token === null ? "" : String(v.token);
-    document.body.dataset.version = String(v.version);
+    const body = document.body.dataset;
+    body.instruction = v.instruction;
+    body.token = v.token === null ? "" : String(v.token);
+    body.version = String(v.version);
     $("verb").textContent = VERBS[v.instruction] || v.instruction;
     const object = v.instruction === "pick" || v.instruction === "wait" ? (v.object || "") : "";
     $("object").textContent = object;
@@ -34,12 +46,24 @@
     const robot = $("robot");
     robot.className = `robot-pill ${v.robot.state}`;
     robot.textContent = v.robot.state === "picking" && v.robot.object ? `robot: ${v.robot.object}` : `robot ${v.robot.state}`;
-    const button = $("done");
-    const confirmable = v.token !== null;
-    button.disabled = !confirmable;
+    $("done-label").textContent = v.instruction === "start" ? "START" : "DONE";
     if (pending !== null && pending !== v.token) pending = null;
-    button.classList.toggle("pending", pending !== null);
+    paintButtons();
     if (rackReady) paintRack(v);
+  }
+
+  function paintButtons() {
+    const v = view;
+    const button = $("done");
+    button.disabled = !connected || v === null || v.token === null;
+    button.classList.toggle("pending", pending !== null);
+    const give = $("give"), take = $("take");
+    give.hidden = !v || v.give === null;
+    take.hidden = !v || v.take === null;
+    give.disabled = take.disabled = !connected;
+    if (v && v.take !== null) take.textContent = `I'll take ${v.take}`;
+    $("offline").hidden = connected;
+    document.body.dataset.connected = String(connected);
   }
 
   function paintRack(v) {
@@ -63,13 +87,17 @@
   }
 
   function press() {
-    if (!view || view.token === null || pending === view.token || confirmed === view.token) {
-      $("feedback").textContent = "nothing to confirm";
-      return;
+    if (!connected) { say("the screen is disconnected: DONE is off until it is back"); return; }
+    const now = performance.now();
+    const recent = accepted.token !== null && now - accepted.at < DOUBLE_PRESS_MS;
+    let token = view ? view.token : null;
+    if (token === null && recent) token = accepted.token;  // the same press again: noted so
+    // A press again at once, or while the first is on its way, is not worth a word.
+    const quiet = recent || (token !== null && token === pending);
+    if (token !== null && token !== pending && token !== accepted.token) {
+      pending = token;
+      $("done").classList.add("pending");
     }
-    const token = view.token;
-    pending = token;
-    $("done").classList.add("pending");
     fetch("/api/done", {
       method: "POST",
       headers: { "Content-Type": "application/json" },
@@ -78,20 +106,36 @@
       .then((r) => r.json())
       .then((answer) => {
         if (answer.result === "accepted") {
-          confirmed = token;
-          $("feedback").textContent = "";
-        } else {
-          $("feedback").textContent = answer.result.replaceAll("_", " ");
+          accepted = { token, at: now };
+          say("");
+        } else if (!quiet && answer.result !== "already_confirmed") {
+          say(FEEDBACK[answer.result] || answer.result.replaceAll("_", " "));
         }
       })
-      .catch(() => { $("feedback").textContent = "not sent — press again"; })
+      .catch(() => { if (!quiet) say("not sent — press again"); })
       .finally(() => {
         if (pending === token) pending = null;
         if (view) render(view);
       });
   }
 
+  function choose(agent) {
+    if (!view || !connected) return;
+    const object = agent === "robot" ? view.give : view.take;
+    if (object === null) return;
+    fetch("/api/choose", {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ object, agent }),
+    })
+      .then((r) => r.json())
+      .then((answer) => say(answer.problem ? `not now: ${answer.problem}` : ""))
+      .catch(() => say("not sent — try again"));
+  }
+
   $("done").addEventListener("click", (event) => { event.preventDefault(); press(); });
+  $("give").addEventListener("click", (event) => { event.preventDefault(); choose("robot"); });
+  $("take").addEventListener("click", (event) => { event.preventDefault(); choose("human"); });
   document.addEventListener("keydown", (event) => {
     if (event.repeat) return;
     if (event.code === "Space" || event.code === "Enter" || event.code === "NumpadEnter") {
@@ -99,14 +143,21 @@
       press();
     }
   });
+  // A button that kept the focus would be pressed again by the key's release.
+  document.addEventListener("keyup", (event) => { if (event.code === "Space") event.preventDefault(); });
 
   function connect() {
     const source = new EventSource("/api/events");
+    source.onopen = () => { connected = true; if (view) paintButtons(); };
     source.onmessage = (event) => {
-      $("offline").hidden = true;
+      connected = true;
       render(JSON.parse(event.data));
     };
-    source.onerror = () => { $("offline").hidden = false; };
+    source.onerror = () => {
+      connected = false;
+      pending = null;
+      paintButtons();
+    };
   }
   connect();
 })();
