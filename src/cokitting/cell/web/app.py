@@ -149,10 +149,13 @@ def _event_stream(hubs: Mapping[str, Hub[Any]]) -> StreamingResponse:
             finally:
                 for task in waits:
                     task.cancel()
-            changes = [(waits[task], task.result()) for task in done if task.result() is not None]
-            if not changes:
+            changes = [(waits[task], task.result()) for task in done]
+            if all(change is None for _, change in changes):
                 yield ": keep-alive\n\n"
-            for name, (version, view) in changes:
+            for name, change in changes:
+                if change is None:
+                    continue
+                version, view = change
                 seen[name] = version
                 named = "" if name == "message" else f"event: {name}\n"
                 yield f"{named}data: {view.model_dump_json()}\n\n"
