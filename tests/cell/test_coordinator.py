@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import sqlite3
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import pytest
+from sqlalchemy.exc import IntegrityError
 
 from cokitting.cell.clock import ManualTime
 from cokitting.cell.coordinator import Coordinator
@@ -31,7 +33,11 @@ from cokitting.execution import (
     InputRecord,
     MemoryRecorder,
     Mode,
+    RobotDone,
     RobotMoved,
+    RobotPickLost,
+    RobotStarted,
+    RobotUnavailable,
     SolverPlanner,
     crosses,
     run_violations,
@@ -41,15 +47,23 @@ from cokitting.report import run_report
 from cokitting.scheduling import solve
 from cokitting.station import Station, parse_station
 from cokitting.store import (
+    LEASE_SECONDS,
+    RENEW_SECONDS,
     CellEvent,
+    CoordinatorResumedNote,
+    FaultNote,
     InterlockHoldNote,
+    LeaseHeldError,
+    Owner,
     PressIgnoredNote,
     PressResult,
     PressSource,
     RobotJobNote,
+    RobotPickResolvedNote,
     RunKind,
     RunStatus,
     RunStore,
+    RunWriter,
     StoredRun,
 )
 
@@ -742,3 +756,286 @@ def test_a_new_run_against_a_controller_that_made_picks_before(
     jobs = [n.job for n in stored.notes if isinstance(n, RobotJobNote)]
     assert jobs and min(jobs) > 41
     assert CellEvent.ROBOT_UNEXPECTED not in [n.kind for n in stored.notes]
+
+
+# ---- the live cell under real conditions, on the fake link ------------------------------
+
+
+def test_the_first_kit_starts_when_the_worker_presses_start(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = cell_setup(station, Mode.ONLINE, press_guard=0.0, kits=1)
+
+    async def scenario() -> int:
+        async with fake_cell(setup, store) as cell:
+            view = cell.view
+            assert view.instruction == Instruction.START and view.token is not None
+            assert view.kit == 0 and cell.link.sent == []  # nothing happens before START
+            await cell.wait(30.0)  # nobody at the screen yet
+            assert cell.link.sent == []
+            assert await cell.confirm() == PressResult.ACCEPTED
+            assert cell.view.instruction == Instruction.BOX and cell.view.kit == 1
+            return cell.coordinator.run_id or 0
+
+    stored = store.load(run(scenario()))
+    assert [k.time for k in stored.kit_starts] == [pytest.approx(30.0)]  # from the press
+    assert stored.summary.seed == 0  # a live run records its seed
+
+
+def test_a_second_coordinator_refuses_a_driven_run_and_takes_it_over_once_its_lease_ran_out(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = setup_of(station)
+
+    async def scenario() -> None:
+        hung = ManualTime()  # the first coordinator's clock, which will stand still
+        async with fake_cell(setup, store, time=hung) as first:
+            await first.confirm()
+            run_id = first.coordinator.run_id or 0
+            later = ManualTime(hung.time() + 1.0)
+            second = Coordinator(
+                setup,
+                FakeRobotLink(),
+                store,
+                PLANNER,
+                resume=run_id,
+                time_source=later,
+                owner=Owner.this_process("second"),
+            )
+            with pytest.raises(LeaseHeldError, match="driven by cokit cell on"):
+                await second.start()
+            assert store.summary(run_id).status == RunStatus.RUNNING  # untouched
+            later.advance(LEASE_SECONDS + 1.0)  # the first one has not renewed its lease
+            await second.start()
+            await second.settled()
+            assert second.run_id == run_id
+            assert second.worker_views.value.instruction == Instruction.PICK
+            first.time.advance(RENEW_SECONDS)  # the first one wakes up and renews
+            await first.coordinator.settled()
+            view = first.view
+            assert view.instruction == Instruction.FAULT
+            assert (
+                view.message == "Stop: another coordinator took this run over. Call the supervisor."
+            )
+            assert store.summary(run_id).status == RunStatus.RUNNING  # the second drives it
+            await second.close()
+        notes = store.load(run_id).notes
+        resumed = [n for n in notes if isinstance(n, CoordinatorResumedNote)]
+        assert [n.taken_from.split(" on ")[0] for n in resumed] == ["cokit cell"]
+        assert CellEvent.FAULT not in [n.kind for n in notes]  # the first one wrote nothing
+
+    run(scenario())
+
+
+def test_a_database_error_is_a_plain_sentence_on_the_screen(
+    run: Any, station: Station, store: RunStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    real = RunWriter.record_all
+
+    def breaks_on_a_pick(writer: RunWriter, entries: Any) -> None:
+        entries = list(entries)
+        if any(isinstance(e, ExecutedPick) for e in entries):
+            error = sqlite3.IntegrityError("UNIQUE constraint failed: picks.id")
+            raise IntegrityError("INSERT INTO picks (run_id, kit) VALUES (?, ?)", {}, error)
+        real(writer, entries)
+
+    async def scenario() -> FakeCell:
+        async with fake_cell(setup_of(station), store) as cell:
+            monkeypatch.setattr(RunWriter, "record_all", breaks_on_a_pick)
+            await cell.confirm()  # the box change
+            await cell.confirm()  # the first pick: its record fails
+            monkeypatch.setattr(RunWriter, "record_all", real)
+            return cell
+
+    cell = run(scenario())
+    view = cell.view
+    assert view.instruction == Instruction.FAULT
+    assert (
+        view.message == "Stop: the run store could not record what happened. Call the supervisor."
+    )
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FAILED
+    assert "IntegrityError" in stored.summary.note  # the detail, in the store
+    [fault] = [n for n in stored.notes if isinstance(n, FaultNote)]
+    assert "INSERT INTO picks" in fault.detail and "INSERT" not in fault.reason
+    said = " ".join(cell.coordinator.supervisor_view().events)
+    assert "UNIQUE constraint failed" in said  # and for the supervisor
+
+
+async def until_robot_picking(cell: FakeCell) -> RobotTask:
+    """Play the worker until the robot's controller has taken a pick."""
+    await play(cell, until=lambda c: c.link.pending is not None and c.link.pending[0] in c.accepted)
+    robot = cell.coordinator.snapshot().robot
+    assert robot is not None and robot.accepted and robot.job is not None
+    return robot
+
+
+@pytest.mark.parametrize("placed", [True, False])
+def test_a_pick_the_restarted_controller_forgot_is_the_supervisors_to_resolve(
+    run: Any, station: Station, store: RunStore, placed: bool
+) -> None:
+    setup = setup_of(station)
+
+    async def scenario() -> tuple[int, RobotTask]:
+        time = ManualTime()
+        async with fake_cell(setup, store, time=time) as cell:
+            robot = await until_robot_picking(cell)
+            sent = list(cell.link.sent)
+            cell.link.restart()  # mid-pick: the controller forgot the pick
+            await cell.coordinator.settled()
+            question = cell.coordinator.supervisor_view().question
+            assert question is not None and question.required
+            assert (question.job, question.object) == (robot.job, robot.object)
+            assert cell.link.sent == sent  # never sent a second time
+            await cell.wait(5.0)
+            assert cell.link.sent == sent and cell.coordinator.snapshot().robot == robot
+            run_id = cell.coordinator.run_id or 0
+        # the coordinator restarts before the supervisor answered: the question is back
+        async with fake_cell(setup, store, resume=run_id, time=time) as again:
+            question = again.coordinator.supervisor_view().question
+            assert question is not None and question.object == robot.object
+            assert again.link.adopted == []  # nothing to take over: the robot forgot it
+            assert "no robot pick" in await again.coordinator.resolve(question.job + 1, placed)
+            assert await again.coordinator.resolve(question.job, placed) == ""
+            await again.coordinator.settled()
+            assert again.coordinator.supervisor_view().question is None
+            await play(again)
+            return run_id, robot
+
+    run_id, robot = run(scenario())
+    stored = store.load(run_id)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    [resolved] = [n for n in stored.notes if isinstance(n, RobotPickResolvedNote)]
+    assert (resolved.job, resolved.object, resolved.placed) == (robot.job, robot.object, placed)
+    fed = [type(r.event) for r in stored.inputs]
+    assert (RobotDone if placed else RobotPickLost) in fed
+    picks = [p for p in stored.picks if p.object == robot.object and p.kit == robot.kit]
+    assert len(picks) == 1  # in the box once: by the robot's pick, or picked again
+    if placed:
+        assert picks[0].agent == Agent.ROBOT
+    else:
+        assert Cause.ROBOT_PICK_LOST in {p.cause for p in stored.plans}
+
+
+def test_a_robot_never_reached_is_planned_without_and_taken_back_when_it_comes(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = setup_of(station, kits=1)
+
+    async def scenario() -> FakeCell:
+        link = FakeRobotLink(reachable=False)
+        async with fake_cell(setup, store, link=link) as cell:
+            robot = cell.coordinator.snapshot().robot
+            assert robot is not None and robot.job is None and link.sent == []
+            assert cell.view.robot.state == RobotActivity.OFFLINE
+            await cell.confirm()  # the box change
+            view = cell.view
+            if view.instruction == Instruction.WAIT:  # nothing was sent: not "picking"
+                assert f"the robot is to pick {robot.object}" in view.message
+            await cell.wait(setup.robot_timeout)
+            snapshot = cell.coordinator.snapshot()
+            assert not snapshot.robot_available and snapshot.robot is None  # given back
+            assert cell.view.instruction == Instruction.PICK
+            assert cell.view.message.endswith("Its picks are planned for you meanwhile.")
+            await cell.wait(0.1)
+            assert await cell.confirm() == PressResult.ACCEPTED  # the worker goes on alone
+            link.reconnect()  # the robot is back
+            await cell.coordinator.settled()
+            assert cell.coordinator.snapshot().robot_available
+            await play(cell)
+            return cell
+
+    cell = run(scenario())
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    causes = [p.cause for p in stored.plans]
+    assert Cause.ROBOT_UNAVAILABLE in causes and Cause.ROBOT_AVAILABLE in causes
+    unavailable = next(p for p in stored.plans if p.cause == Cause.ROBOT_UNAVAILABLE)
+    assert all(p.agent == Agent.HUMAN for p in unavailable.schedule.picks)
+    assert [type(r.event) for r in stored.inputs].count(RobotUnavailable) == 1
+    robot = [p for p in stored.picks if p.agent == Agent.ROBOT]
+    assert len(robot) == len(cell.link.sent)  # each robot pick recorded was sent
+
+
+def test_a_robot_pick_starts_when_its_controller_takes_it(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    async def scenario() -> int:
+        async with fake_cell(setup_of(station, kits=1), store) as cell:
+            decided = cell.coordinator.snapshot().robot
+            assert decided is not None and cell.link.pending is not None
+            await cell.wait(0.25)
+            cell.link.accept()  # a quarter of a second after it was sent
+            await cell.coordinator.settled()
+            cell.accepted.add(cell.link.pending[0])
+            await play(cell)
+            return cell.coordinator.run_id or 0
+
+    stored = store.load(run(scenario()))
+    first = next(p for p in stored.picks if p.agent == Agent.ROBOT)
+    started = next(r for r in stored.inputs if isinstance(r.event, RobotStarted))
+    assert first.start == pytest.approx(started.time) and first.start == pytest.approx(0.25)
+
+
+def test_a_robot_offline_mid_pick_leaves_its_pick_to_the_supervisor(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = setup_of(station, kits=1)
+
+    async def scenario() -> int:
+        async with fake_cell(setup, store) as cell:
+            robot = await until_robot_picking(cell)
+            cell.link.drop("cable pulled")
+            await cell.coordinator.settled()
+            assert cell.coordinator.supervisor_view().question is None  # it may come back
+            await cell.wait(setup.robot_timeout)
+            question = cell.coordinator.supervisor_view().question
+            assert question is not None and not question.required
+            assert cell.coordinator.snapshot().robot == robot  # still the robot's
+            while cell.view.token is not None:  # the worker does what is left to them
+                await cell.wait(0.1)
+                assert await cell.confirm() == PressResult.ACCEPTED
+            assert await cell.coordinator.resolve(question.job, placed=True) == ""
+            await cell.coordinator.settled()
+            while cell.view.token is not None:
+                await cell.wait(0.1)
+                await cell.confirm()
+            assert cell.coordinator.finished.is_set()
+            return cell.coordinator.run_id or 0
+
+    stored = store.load(run(scenario()))
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+
+
+@pytest.mark.parametrize("holds", [True, False])
+def test_a_robot_pick_does_not_reach_the_box_before_it_is_changed(
+    run: Any, store: RunStore, holds: bool
+) -> None:
+    """The robot's first pick goes during the box change: held above the box until the box
+    is changed (a controller of version 2), or not sent until then (version 1)."""
+    station = parse_station(WAIT_STATION)  # 9 is the robot's during the box change
+
+    async def scenario() -> FakeCell:
+        link = FakeRobotLink(holds=holds)
+        async with fake_cell(setup_of(station), store, link=link) as cell:
+            assert cell.view.instruction == Instruction.BOX
+            if holds:
+                assert link.sent == [(1, "9")] and link.placed == []  # on its way, to wait
+                link.accept()
+                link.hold()
+            else:
+                assert link.sent == []
+            await cell.coordinator.settled()
+            await cell.wait(0.5)
+            assert await cell.confirm() == PressResult.ACCEPTED  # the box is changed
+            assert link.placed == [1] if holds else link.sent == [(1, "9")]
+            return cell
+
+    cell = run(scenario())
+    notes = store.load(cell.coordinator.run_id or 0).notes
+    kinds = [n.kind for n in notes]
+    assert (CellEvent.ROBOT_HOLDING in kinds) == holds
+    assert (CellEvent.BOX_HOLD in kinds) == (not holds)

@@ -1,0 +1,113 @@
+"""One coordinator per live run: the lease on a run, on SQLite and on PostgreSQL."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from cokitting.execution import Mode
+from cokitting.store import (
+    LEASE_SECONDS,
+    Lease,
+    LeaseHeldError,
+    LeaseLostError,
+    OpenMode,
+    Owner,
+    RunConfig,
+    RunKind,
+    RunStore,
+)
+
+NOW = 1_700_000_000.0
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[RunStore]:
+    if request.param == "sqlite":
+        url = f"sqlite:///{tmp_path / 'runs.db'}"
+    else:
+        url = request.getfixturevalue("postgres_url")
+    with RunStore(url) as opened:
+        yield opened
+
+
+def owner(name: str) -> Owner:
+    return Owner.this_process(name)
+
+
+def live_run(store: RunStore, holder: Owner | None) -> int:
+    writer = store.begin(
+        kind=RunKind.LIVE,
+        mode=Mode.ONLINE,
+        station="s",
+        config=RunConfig(),
+        lease=None if holder is None else (holder, NOW),
+    )
+    return writer.run_id
+
+
+def test_a_run_is_driven_by_one_coordinator_until_its_lease_runs_out(store: RunStore) -> None:
+    first, second = owner("first"), owner("second")
+    run = live_run(store, first)
+    lease = store.lease(run, NOW + 1)
+    assert lease is not None and lease.owner == first
+    with pytest.raises(LeaseHeldError, match=r"driven by first on .*, pid \d+") as held:
+        store.acquire_lease(run, second, NOW + 1, 10.0)
+    assert held.value.lease.owner.name == first.name
+    store.renew_lease(run, first, NOW + 8, 10.0)  # the heartbeat pushes the expiry on
+    with pytest.raises(LeaseHeldError):
+        store.acquire_lease(run, second, NOW + 12, 10.0)
+    taken = store.acquire_lease(run, second, NOW + 18.5, 10.0)  # ran out at NOW + 18
+    assert taken is not None and taken.owner == first
+    with pytest.raises(LeaseLostError, match="second"):
+        store.renew_lease(run, first, NOW + 19, 10.0)  # the first one learns it
+    store.release_lease(run, first)  # not its own any more: nothing changes
+    assert store.lease(run, NOW + 20) is not None
+    store.release_lease(run, second)
+    assert store.lease(run, NOW + 20) is None
+    assert store.acquire_lease(run, first, NOW + 21, 10.0) is None  # free: taken at once
+
+
+def test_the_lease_of_a_coordinator_that_is_gone_is_taken_at_once(store: RunStore) -> None:
+    gone = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
+    dead = Owner.this_process("killed").model_copy(update={"pid": int(gone.stdout)})
+    run = live_run(store, dead)
+    assert store.lease(run, NOW + 1) is None  # on this host, and its process is gone
+    taken = store.acquire_lease(run, owner("restarted"), NOW + 1, 10.0)
+    assert taken == Lease(owner=dead, heartbeat=NOW, until=NOW + LEASE_SECONDS)
+
+
+def test_two_coordinators_taking_a_free_run_at_once_do_not_both_win(store: RunStore) -> None:
+    run = live_run(store, None)
+    winners: list[str] = []
+    losers: list[str] = []
+
+    def take(name: str) -> None:
+        try:
+            store.acquire_lease(run, owner(name), NOW, 10.0)
+            winners.append(name)
+        except LeaseHeldError:
+            losers.append(name)
+
+    threads = [threading.Thread(target=take, args=(f"c{k}",)) for k in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(winners) == 1 and len(losers) == 3
+
+
+def test_a_reader_sees_the_lease(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'runs.db'}"
+    with RunStore(url) as store:
+        run = live_run(store, owner("holder"))
+    with RunStore(url, mode=OpenMode.READ) as reader:
+        lease = reader.lease(run, NOW)
+        assert lease is not None and lease.owner.name.startswith("holder on ")
