@@ -1039,3 +1039,94 @@ def test_a_robot_pick_does_not_reach_the_box_before_it_is_changed(
     kinds = [n.kind for n in notes]
     assert (CellEvent.ROBOT_HOLDING in kinds) == holds
     assert (CellEvent.BOX_HOLD in kinds) == (not holds)
+
+
+# ---- restarts and the box, against the simulated controller over real sockets ----------
+
+
+def test_a_controller_restarted_mid_pick_over_sockets_is_resolved_by_the_supervisor(
+    run: Any, station: Station, fast_timing: DriverTiming, tmp_path: Path
+) -> None:
+    setup = setup_of(station, kits=1)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+
+    async def scenario() -> tuple[int, str, RobotSimulator]:
+        sim = RobotSimulator(reachable(station), 1.6, time_scale=2.0, status_period=0.02)
+        address = await sim.start()
+        async with live_cell(setup, station, store, fast_timing, simulator=(sim, address)) as cell:
+            worker = asyncio.create_task(work(cell))
+            while sim.state != RobotState.PICKING:
+                await asyncio.sleep(0.01)
+            job, object_id = sim.job, sim.object
+            await sim.close()  # the controller restarts mid-pick
+            sim = RobotSimulator(reachable(station), 1.6, time_scale=0.5, status_period=0.02)
+            await sim.start(*address)
+            while (question := cell.coordinator.supervisor_view().question) is None:
+                await asyncio.sleep(0.01)
+            assert (question.job, question.object, question.required) == (job, object_id, True)
+            await asyncio.sleep(0.3)
+            assert sim.picks_started == 0  # nothing sent while the question is open
+            assert await cell.coordinator.resolve(job, placed=False) == ""
+            await worker
+            run_id = cell.coordinator.run_id or 0
+        await sim.close()
+        return run_id, object_id, sim
+
+    run_id, object_id, sim = run(scenario())
+    stored = store.load(run_id)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    assert [p.object for p in stored.picks].count(object_id) == 1  # picked again, once
+    robot = [p for p in stored.picks if p.agent == Agent.ROBOT]
+    assert sim.picks_started == len(robot)  # the restarted controller made only these
+
+
+def test_at_speed_8_the_robot_waits_above_the_box_until_it_is_changed(
+    run: Any, fast_timing: DriverTiming, tmp_path: Path
+) -> None:
+    station = parse_station(WAIT_STATION)  # the robot's 9 is sent during the box change
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+
+    async def scenario() -> tuple[Cell, float]:
+        async with live_cell(setup_of(station), station, store, fast_timing, speed=8.0) as cell:
+            await work(cell, delay=0.6)  # 9 takes 1.5 s / 8: it is at the box long before
+            return cell, cell.coordinator.clock.epoch
+
+    cell, epoch = run(scenario())
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FINISHED
+    [kit] = stored.kits
+    [job] = cell.simulator.held  # the pick of 9 waited above the box
+    assert cell.simulator.placed_at[job] >= epoch + kit.box_change_end
+    assert CellEvent.ROBOT_HOLDING in [n.kind for n in stored.notes]
+
+
+def test_a_controller_of_version_1_gets_no_pick_before_the_box_is_changed(
+    run: Any, fast_timing: DriverTiming, tmp_path: Path
+) -> None:
+    station = parse_station(WAIT_STATION)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+
+    async def scenario() -> tuple[Cell, float]:
+        sim = RobotSimulator(
+            reachable(station), 1.6, time_scale=1 / 8, status_period=0.02, versions=(1,)
+        )
+        started = (sim, await sim.start())
+        async with live_cell(
+            setup_of(station), station, store, fast_timing, simulator=started
+        ) as cell:
+            await work(cell, delay=0.6)
+            epoch = cell.coordinator.clock.epoch
+        await sim.close()
+        return cell, epoch
+
+    cell, epoch = run(scenario())
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FINISHED
+    [kit] = stored.kits
+    assert cell.simulator.held == [] and cell.simulator.session_version == 1
+    first = min(cell.simulator.placed_at.values())
+    assert first >= epoch + kit.box_change_end
+    robot = [p for p in stored.picks if p.agent == Agent.ROBOT]
+    assert robot and all(p.start >= kit.box_change_end for p in robot)
+    assert CellEvent.BOX_HOLD in [n.kind for n in stored.notes]
