@@ -22,9 +22,11 @@ def figure_svg(figure: Figure) -> str:
     return buffer.getvalue()
 
 
-def figure_png_base64(figure: Figure, dpi: int = 110) -> str:
+def figure_png_base64(figure: Figure, dpi: int = 110, *, tight: bool = True) -> str:
+    """The figure as PNG, in base64; ``tight`` trims its margins (at the cost of drawing it
+    twice: a figure whose margins are fixed does without)."""
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    figure.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight" if tight else None)
     return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 

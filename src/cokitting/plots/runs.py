@@ -1,4 +1,9 @@
-"""The figures of executed runs: timelines, plan evolution (Fig. 5.10), box plots (Fig. 5.9)."""
+"""The figures of executed runs: timelines, plan evolution (Fig. 5.10), box plots (Fig. 5.9).
+
+Their margins are fixed, in inches: a layout engine (constrained layout) measured each of
+the many small axes of a stacked timeline again and again, and cost twice the drawing
+itself (most of the time of a live run's report).
+"""
 
 from __future__ import annotations
 
@@ -24,9 +29,24 @@ def _as_pick(pick: ExecutedPick, origin: float) -> Pick:
     )
 
 
+def _stacked(figure: Figure, rows: int, *, top: float = 0.45, gap: float = 0.5) -> None:
+    """Margins for ``rows`` axes one above the other, each with its title (inches)."""
+    width, height = figure.get_size_inches()
+    left, right, bottom = 0.8, 0.15, 0.55
+    axes_height = (height - top - bottom - gap * (rows - 1)) / rows
+    figure.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        top=1 - top / height,
+        bottom=bottom / height,
+        hspace=gap / axes_height,
+    )
+
+
 def executed_kits(kits: Sequence[KitRecord]) -> Figure:
     """The executed timeline of each kit, from its box change to its last pick."""
-    figure = Figure(figsize=(10, 1.7 * len(kits) + 0.4), layout="constrained")
+    figure = Figure(figsize=(10, 1.7 * len(kits) + 0.6))
+    _stacked(figure, len(kits))
     axes = figure.subplots(len(kits), 1, squeeze=False, sharex=True)[:, 0]
     for ax, kit in zip(axes, kits, strict=True):
         x_of = {p.object: p.x for p in kit.picks}
@@ -46,7 +66,8 @@ def plan_evolution(kit: KitRecord, plans: Sequence[PlanRecord]) -> Figure:
 
     Grey: what was done or under way when the plan was made; coloured: what it planned.
     """
-    figure = Figure(figsize=(10, 1.9 * len(plans) + 0.4), layout="constrained")
+    figure = Figure(figsize=(10, 1.9 * len(plans) + 0.6))
+    _stacked(figure, len(plans))
     axes = figure.subplots(len(plans), 1, squeeze=False, sharex=True)[:, 0]
     x_of = {o.id: o.x for o in plans[0].instance.objects}
     for ax, plan in zip(axes, plans, strict=True):
@@ -95,7 +116,11 @@ def _box_stats(metrics: RunMetrics, index: str, label: str) -> dict[str, Any]:
 def weighted_boxplots(runs: Mapping[str, RunMetrics], indices: Sequence[str] = INDICES) -> Figure:
     """Fig. 5.9: per index, a box per run: weighted median (red), weighted quartiles, and
     whiskers to the furthest kits within 1.5 IQR; the diamond is the weighted mean."""
-    figure = Figure(figsize=(4.2 * len(indices), 4.0), layout="constrained")
+    figure = Figure(figsize=(4.2 * len(indices), 4.0))
+    width = 4.2 * len(indices)
+    figure.subplots_adjust(
+        left=0.8 / width, right=1 - 0.2 / width, top=0.9, bottom=0.17, wspace=0.3
+    )
     axes = figure.subplots(1, len(indices), squeeze=False)[0]
     for ax, index in zip(axes, indices, strict=True):
         stats = [_box_stats(metrics, index, name) for name, metrics in runs.items()]

@@ -44,8 +44,11 @@ def table(headers: Sequence[str], rows: Iterable[Sequence[object]], text_columns
     return f"<table><thead><tr>{cells(headers, 'th')}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def figure(fig: Figure, alt: str) -> str:
-    return f"<img alt='{escape(alt)}' src='data:image/png;base64,{figure_png_base64(fig)}'>"
+def figure(fig: Figure, alt: str, *, tight: bool = True) -> str:
+    """The figure as an image in the page; ``tight``: trim its margins (see
+    `figure_png_base64`)."""
+    data = figure_png_base64(fig, tight=tight)
+    return f"<img alt='{escape(alt)}' src='data:image/png;base64,{data}'>"
 
 
 def details(summary: str, content: str) -> str:

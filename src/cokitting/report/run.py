@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cokitting.execution import INDICES, KitMetrics, RunMetrics, change_percent, run_violations
+from cokitting.execution import (
+    INDICES,
+    KitMetrics,
+    RunMetrics,
+    WorkerChose,
+    change_percent,
+    run_violations,
+)
 from cokitting.plots.runs import executed_kits, plan_evolution, weighted_boxplots
 from cokitting.report.page import (
     details,
@@ -15,7 +22,7 @@ from cokitting.report.page import (
     section,
     table,
 )
-from cokitting.store import RunStore, StoredRun, describe
+from cokitting.store import RobotPickResolvedNote, RunStore, StoredRun, describe
 
 #: How many kits the report draws one by one.
 TIMELINE_KITS = 8
@@ -117,6 +124,23 @@ def _events_table(run: StoredRun) -> str:
     return table(["time [s]", "kit", "event", "detail"], rows, text_columns=0)
 
 
+def _decisions_table(run: StoredRun) -> str:
+    """The people's say in a live run: the worker's picks given or taken, the supervisor's
+    answers about robot picks ("" when there is none)."""
+    rows: list[tuple[float, int, str, str]] = []
+    for record in run.inputs:
+        if isinstance(record.event, WorkerChose):
+            words = describe(record).removeprefix("fed: ")
+            rows.append((record.time, record.kit + 1, "worker", words))
+    for note in run.notes:
+        if isinstance(note, RobotPickResolvedNote):
+            rows.append((note.time, note.kit + 1, "supervisor", describe(note)))
+    if not rows:
+        return ""
+    shown = [(number(t, 3), kit, who, what) for t, kit, who, what in sorted(rows)]
+    return table(["time [s]", "kit", "who", "decision"], shown, text_columns=0)
+
+
 def run_report(run: StoredRun, baseline: StoredRun | None = None) -> str:
     """The self-contained HTML report of ``run``, compared with its human-only ``baseline``."""
     s = run.summary
@@ -150,7 +174,7 @@ def run_report(run: StoredRun, baseline: StoredRun | None = None) -> str:
                 "end); the box plots show weighted medians (red) and quartiles." + same,
                 "note",
             ),
-            figure(weighted_boxplots(boxes), "weighted box plots"),
+            figure(weighted_boxplots(boxes), "weighted box plots", tight=False),
             safety,
         ),
         section("Kits", _kits_table(run)),
@@ -161,19 +185,26 @@ def run_report(run: StoredRun, baseline: StoredRun | None = None) -> str:
         sections.append(
             section(
                 f"Plan evolution of kit {busiest.kit + 1} (Fig. 5.10)",
-                figure(plan_evolution(busiest, kit_plans), f"plans of kit {busiest.kit + 1}"),
+                figure(
+                    plan_evolution(busiest, kit_plans),
+                    f"plans of kit {busiest.kit + 1}",
+                    tight=False,
+                ),
             )
         )
     shown = run.kits[:TIMELINE_KITS]
     sections.append(
         section(
             f"Executed timelines (kits {shown[0].kit + 1}–{shown[-1].kit + 1} of {len(run.kits)})",
-            figure(executed_kits(shown), "executed kits"),
+            figure(executed_kits(shown), "executed kits", tight=False),
         )
     )
     if run.unfinished_kits:
         unfinished = ", ".join(str(k.kit + 1) for k in run.unfinished_kits)
         sections.append(paragraph(f"Kits started but not finished: {unfinished}.", "bad"))
+    decisions = _decisions_table(run)
+    if decisions:
+        sections.append(section("Decisions of the worker and the supervisor", decisions))
     sections += [
         section("Plans", details(f"{len(run.plans)} plans", _plans_table(run))),
         section("Events", details(f"{len(run.notes)} events", _events_table(run))),
