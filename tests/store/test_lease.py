@@ -75,7 +75,10 @@ def test_a_run_is_driven_by_one_coordinator_until_its_lease_runs_out(store: RunS
 
 def test_the_lease_of_a_coordinator_that_is_gone_is_taken_at_once(store: RunStore) -> None:
     gone = subprocess.run(
-        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     dead = Owner.this_process("killed").model_copy(update={"pid": int(gone.stdout)})
     run = live_run(store, dead)

@@ -2,7 +2,9 @@
 
 Chromium is driven by Playwright (the Python package) at ``/usr/bin/chromium``, never a
 browser Playwright downloads; `make test` installs it. The tests are skipped, with the
-reason, where it is missing.
+reason, where it is missing. Screenshots of the screens in each layout are the tests'
+artefacts, under ``out/test-artefacts/screens`` (ignored by git; the folder is printed at
+the end of the session).
 """
 
 from __future__ import annotations
@@ -40,6 +42,8 @@ CHROMIUM_ARGS = [
 ]
 #: Seconds a browser step may wait for the page before the test fails.
 PAGE_TIMEOUT_MS = 15_000
+#: Where the screenshots go.
+SCREENS = Path(__file__).parents[3] / "out" / "test-artefacts" / "screens"
 
 T = TypeVar("T")
 
@@ -47,7 +51,9 @@ T = TypeVar("T")
 class CellThread:
     """A `LiveCell` (coordinator, web server, simulated robot) on its own event loop."""
 
-    def __init__(self, setup: CellSetup, station: Station, store: RunStore, speed: float) -> None:
+    def __init__(
+        self, setup: CellSetup, station: Station, store: RunStore, speed: float = 4.0
+    ) -> None:
         options = CellOptions(
             robot=EmbeddedRobot(reachable(station), station.rack.length, speed, 0.05),
             port=0,
@@ -132,3 +138,15 @@ def page(browser_context: Any) -> Iterator[Any]:
         yield page
     finally:
         page.close()
+
+
+@pytest.fixture(scope="session")
+def screens() -> Path:
+    """The folder of the screenshots (made on first use)."""
+    SCREENS.mkdir(parents=True, exist_ok=True)
+    return SCREENS
+
+
+def pytest_terminal_summary(terminalreporter: Any) -> None:
+    if SCREENS.is_dir() and any(SCREENS.iterdir()):
+        terminalreporter.write_line(f"screenshots of the cell's screens: {SCREENS}")

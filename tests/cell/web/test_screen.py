@@ -9,7 +9,7 @@ from cokitting.cell.setup import cell_setup
 from cokitting.execution import ExecutorEvent, Mode, run_violations
 from cokitting.model import Agent
 from cokitting.station import Station
-from cokitting.store import PressSource, RunStatus, RunStore
+from cokitting.store import PressIgnoredNote, PressSource, RunStatus, RunStore
 
 from .conftest import CellThread
 
@@ -17,6 +17,15 @@ from .conftest import CellThread
 NEXT_INSTRUCTION = """previous => {
   const b = document.body.dataset;
   return ["finished", "fault"].includes(b.instruction) || (b.token !== "" && b.token !== previous);
+}"""
+
+
+#: Keeps every text the feedback line shows, in ``window.feedbackLog``.
+FEEDBACK_LOG = """() => {
+  window.feedbackLog = [];
+  const line = document.getElementById("feedback");
+  new MutationObserver(() => window.feedbackLog.push(line.textContent))
+    .observe(line, { childList: true, characterData: true, subtree: true });
 }"""
 
 
@@ -91,6 +100,7 @@ def test_done_on_the_keyboard_and_a_double_press(
         page.wait_for_function(NEXT_INSTRUCTION, arg="")
         assert shown(page)[0] == "box"
         page.wait_for_timeout(500)  # past the guard
+        page.evaluate(FEEDBACK_LOG)
         page.keyboard.press("Space")
         page.keyboard.press("Space")  # a double press: it must not confirm the next pick
         page.dblclick("#done")
@@ -98,9 +108,14 @@ def test_done_on_the_keyboard_and_a_double_press(
         first_pick = page.inner_text("#object")
         page.wait_for_timeout(600)
         assert page.inner_text("#object") == first_pick  # still to be picked
-        events = [e.kind for e in store.load(cell.cell.coordinator.run_id or 0).notes]
+        notes = store.load(cell.cell.coordinator.run_id or 0).notes
+        events = [e.kind for e in notes]
         assert events.count(ExecutorEvent.BOX_CHANGE_DONE) == 1
         assert events.count(ExecutorEvent.HUMAN_PICK_DONE) == 0
+        ignored = [n for n in notes if isinstance(n, PressIgnoredNote)]
+        assert len(ignored) >= 3 and {n.source for n in ignored} == {PressSource.SCREEN}
+        said = page.evaluate("() => window.feedbackLog")
+        assert not [text for text in said if text]  # no "nothing to confirm" flash
         page.keyboard.press("Enter")
         page.wait_for_function(
             "o => document.body.dataset.instruction !== 'pick' || "
@@ -140,3 +155,135 @@ async def _stop_answering(simulator: Any) -> None:
 
 async def _resume_answering(simulator: Any) -> None:
     simulator.resume_answering()
+
+
+def test_the_first_kit_starts_on_the_screens_start(
+    page: Any, station: Station, tmp_path: Path
+) -> None:
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    with CellThread(setup, station, store) as cell:
+        page.goto(cell.url + "/")
+        page.wait_for_function("() => document.body.dataset.instruction === 'start'")
+        assert page.inner_text("#done-label") == "START" and page.inner_text("#verb") == "Ready?"
+        assert cell.cell.simulator is not None and cell.cell.simulator.picks_started == 0
+        page.click("#done")
+        page.wait_for_function("() => document.body.dataset.instruction === 'box'")
+        assert page.inner_text("#done-label") == "DONE"
+        assert page.inner_text("#kit") == "Kit 1 of 1"
+
+
+def test_a_disconnected_screen_turns_done_off_and_says_why(
+    page: Any, station: Station, tmp_path: Path
+) -> None:
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0, autostart=True)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    with CellThread(setup, station, store) as cell:
+        page.goto(cell.url + "/")
+        page.wait_for_function(NEXT_INSTRUCTION, arg="")
+        assert page.is_enabled("#done") and page.is_hidden("#offline")
+    page.wait_for_selector("#offline", state="visible")  # the cell is gone
+    assert page.is_disabled("#done")
+    page.keyboard.press("Space")
+    assert "disconnected" in page.inner_text("#feedback")
+    banner = page.query_selector("#offline").bounding_box()
+    feedback = page.query_selector("#feedback").bounding_box()
+    height = page.viewport_size["height"]
+    assert banner["y"] + banner["height"] <= feedback["y"] + 0.5  # above it, not over it
+    assert feedback["y"] + feedback["height"] <= height  # and both in view
+
+
+def test_the_highlight_stops_and_reduced_motion_has_none(
+    page: Any, station: Station, tmp_path: Path
+) -> None:
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0, autostart=True)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    animation = """() => {
+      const style = getComputedStyle(document.querySelector("#rack #box.target rect"));
+      return [style.animationName, style.animationIterationCount];
+    }"""
+    with CellThread(setup, station, store) as cell:
+        page.goto(cell.url + "/")
+        page.wait_for_selector("#rack #box.target")
+        name, count = page.evaluate(animation)
+        assert name == "pulse" and count != "infinite" and float(count) <= 8  # it stops
+        page.emulate_media(reduced_motion="reduce")
+        assert page.evaluate(animation)[0] == "none"  # the user's choice wins
+
+
+def test_the_supervisors_gantt_is_drawn_in_the_page_from_the_plan(
+    page: Any, station: Station, tmp_path: Path
+) -> None:
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0, autostart=True)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    with CellThread(setup, station, store) as cell:
+        pictures: list[str] = []
+        page.on("request", lambda r: pictures.append(r.url) if "gantt.svg" in r.url else None)
+        page.goto(cell.url + "/supervisor")
+        page.wait_for_selector("#gantt svg rect.block.state-planned")
+        page.wait_for_function("() => window.cokitGanttPaints.length >= 1")
+        chart = cell.cell.coordinator.supervisor_view().chart
+        planned = sorted({b.object for b in chart.blocks if b.state == "planned"})
+        drawn = page.evaluate(
+            "() => [...new Set([...document.querySelectorAll('#gantt rect.block.state-planned')]"
+            ".map(r => r.dataset.object))].sort()"
+        )
+        assert drawn == planned
+        paints = page.evaluate("() => window.cokitGanttPaints.length")
+        assert cell.call(cell.cell.coordinator.press(PressSource.SCREEN)) == "accepted"
+        page.wait_for_function("n => window.cokitGanttPaints.length > n", arg=paints)
+        page.wait_for_selector("#gantt rect.block.state-done")  # the box change, done
+        page.wait_for_function(
+            "() => document.getElementById('link').textContent.startsWith('connected')"
+        )
+        assert pictures == []  # the server sent data, not pictures
+
+
+LAYOUTS = {
+    "phone-portrait": (390, 844),
+    "phone-landscape": (844, 390),
+    "tablet-portrait": (820, 1180),
+    "tablet-landscape": (1180, 820),
+}
+
+#: Where the worker's screen puts its parts, and whether anything spills out of it.
+WORKER_BOXES = """() => {
+  const box = (id) => { const r = document.getElementById(id).getBoundingClientRect();
+    return { left: r.left, right: r.right, top: r.top, bottom: r.bottom, width: r.width }; };
+  return { done: box("done"), object: box("object"), verb: box("verb"), feedback: box("feedback"),
+    progress: document.querySelector(".progress").getBoundingClientRect().width,
+    scrollWidth: document.documentElement.scrollWidth };
+}"""
+
+
+def test_phone_and_tablet_layouts(
+    page: Any, station: Station, tmp_path: Path, screens: Path
+) -> None:
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0, autostart=True)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    with CellThread(setup, station, store) as cell:
+        supervisor = page.context.new_page()
+        supervisor.goto(cell.url + "/supervisor")
+        page.goto(cell.url + "/")
+        page.wait_for_function(NEXT_INSTRUCTION, arg="")
+        page.click("#done")  # the box change: a pick is shown then
+        page.wait_for_function("() => document.body.dataset.instruction !== 'box'")
+        supervisor.wait_for_selector("#gantt svg")
+        for name, (width, height) in LAYOUTS.items():
+            page.set_viewport_size({"width": width, "height": height})
+            page.wait_for_timeout(150)
+            boxes = page.evaluate(WORKER_BOXES)
+            assert boxes["scrollWidth"] <= width, name
+            assert boxes["progress"] >= 0.25 * width, name  # the bar does not collapse
+            for part in ("done", "verb", "feedback"):
+                assert boxes[part]["top"] >= 0 and boxes[part]["bottom"] <= height, (name, part)
+                assert boxes[part]["left"] >= 0 and boxes[part]["right"] <= width, (name, part)
+            assert boxes["done"]["width"] >= 0.4 * width, name
+            page.screenshot(path=str(screens / f"worker-{name}.png"))
+            supervisor.set_viewport_size({"width": width, "height": height})
+            supervisor.wait_for_timeout(150)
+            wide = supervisor.evaluate("() => document.documentElement.scrollWidth")
+            assert wide <= width, f"the supervisor's page overflows in {name}"
+            supervisor.screenshot(path=str(screens / f"supervisor-{name}.png"), full_page=True)
+        supervisor.close()
+    assert len(list(screens.glob("*-portrait.png"))) >= 4

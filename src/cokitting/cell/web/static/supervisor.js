@@ -52,21 +52,22 @@
       const drawnEnd = b.state === "under_way" ? Math.max(b.end, c.now) : b.end;
       const top = lanes[b.agent];
       const rect = element("rect", {
-        class: `block ${b.agent} ${b.state}`, x: x(b.start), y: top + 2,
+        class: `block ${b.agent} state-${b.state}`, x: x(b.start), y: top + 2,
         width: Math.max(x(drawnEnd) - x(b.start), 1), height: LANE - 4, rx: 3,
       }, svg);
-      rect.dataset.object = b.object === null ? "box" : b.object;
       const label = b.object === null ? "box" : b.object + (b.state === "done" ? " ✓" : b.state === "under_way" ? " …" : "");
       element("text", {
         class: `block-label${b.state === "planned" ? "" : " grey"}`, x: x(b.start) + 3, y: top + LANE / 2 + 4,
       }, svg).textContent = label;
+      const along = [rect];
       if (b.x !== null) {
-        element("rect", {
-          class: `block ${b.agent} ${b.state}`, x: x(b.start), y: y(b.x) - 3,
+        along.push(element("rect", {
+          class: `block ${b.agent} state-${b.state}`, x: x(b.start), y: y(b.x) - 3,
           width: Math.max(x(drawnEnd) - x(b.start), 1), height: 6,
-        }, svg);
+        }, svg));
       }
-      if (b.state === "under_way") late.push({ rect, block: b });
+      along.forEach((r) => { r.dataset.object = b.object === null ? "box" : b.object; });
+      if (b.state === "under_way") along.forEach((r) => late.push({ rect: r, block: b }));
     }
     const now = element("line", { class: "now", x1: x(c.now), y1: TOP, x2: x(c.now), y2: rackTop + RACK }, svg);
     $("gantt").replaceChildren(svg);
