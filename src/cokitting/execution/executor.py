@@ -298,6 +298,10 @@ class Executor:
             self._robot_x = event.x
             self._position = event
             return []
+        if isinstance(event, WorkerChose):  # refused before it is recorded: a person's say
+            problem = self.choice_problem(event.object, event.agent)  # may come too late
+            if problem:
+                raise ExecutionError(f"the worker's say at {t} s: {problem}")
         self._record_input(event)
         match event:
             case KitStarted():
@@ -440,9 +444,6 @@ class Executor:
         return ""
 
     def _worker_chose(self, t: float, object_id: str, agent: Agent) -> list[Command]:
-        problem = self.choice_problem(object_id, agent)
-        if problem:
-            raise ExecutionError(f"the worker's say at {t} s: {problem}")
         other = self._task(_other(agent))
         if other is not None and other.object == object_id:
             self._withdraw(_other(agent))

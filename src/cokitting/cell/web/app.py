@@ -30,6 +30,8 @@ from cokitting.store import PressResult, PressSource
 
 #: A comment line this often keeps proxies and the browser from closing an idle stream.
 KEEP_ALIVE_SECONDS = 15.0
+#: How soon a browser whose stream broke (a coordinator restarted) asks again [ms].
+RECONNECT_MS = 300
 _STATIC = resources.files("cokitting.cell.web") / "static"
 
 
@@ -138,6 +140,7 @@ def _event_stream(hubs: Mapping[str, Hub[Any]]) -> StreamingResponse:
     key ("message" is the browser's unnamed event)."""
 
     async def stream() -> AsyncIterator[str]:
+        yield f"retry: {RECONNECT_MS}\n\n"
         seen = dict.fromkeys(hubs, -1)
         while True:
             waits = {
