@@ -46,7 +46,6 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from cokitting.cell import views
 from cokitting.cell.clock import RunClock, SystemTime, Timer, TimeSource
-from cokitting.cell.gantt import kit_so_far, live_gantt_svg
 from cokitting.cell.hub import Hub
 from cokitting.cell.interlock import Interlock
 from cokitting.cell.link import (
@@ -948,7 +947,10 @@ class Coordinator:
 
     async def gantt_svg(self) -> str:
         """The live Gantt chart of the kit under way, drawn off the event loop (for reports
-        and tools: the supervisor's page draws its own from `views.chart`)."""
+        and tools: the supervisor's page draws its own from `views.chart`; matplotlib is
+        imported only when this is asked for, not when the cell starts)."""
+        from cokitting.cell.gantt import kit_so_far, live_gantt_svg  # noqa: PLC0415
+
         return await asyncio.to_thread(live_gantt_svg, kit_so_far(self.snapshot()))
 
 
