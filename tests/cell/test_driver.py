@@ -184,14 +184,19 @@ def test_an_adopted_pick_the_restarted_controller_forgot_is_not_sent_again(
     the controller (which knows nothing)."""
 
     async def scenario() -> None:
-        sim = RobotSimulator(reachable, home_x=1.6, time_scale=0.02, status_period=0.02)
-        driver = RobotDriver(*await sim.start(), timing=fast_timing)
-        driver.adopt(4, "28", accepted=True)
-        driver.start()
-        forgot = await next_of(driver, RobotForgot, RobotFinished)
-        assert isinstance(forgot, RobotForgot) and forgot.job == 4
-        assert sim.picks_started == 0
-        await shut(sim, driver)
+        for before_the_link in (True, False):  # the cell reaches the robot, then resumes
+            sim = RobotSimulator(reachable, home_x=1.6, time_scale=0.02, status_period=0.02)
+            driver = RobotDriver(*await sim.start(), timing=fast_timing)
+            if before_the_link:
+                driver.adopt(4, "28", accepted=True)
+            driver.start()
+            await next_of(driver, LinkUp)
+            if not before_the_link:
+                driver.adopt(4, "28", accepted=True)
+            forgot = await next_of(driver, RobotForgot, RobotFinished)
+            assert isinstance(forgot, RobotForgot) and forgot.job == 4
+            assert sim.picks_started == 0
+            await shut(sim, driver)
 
     run(scenario())
 

@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 
 from cokitting.cli import app
 from cokitting.cli.cell import parse_robot
-from cokitting.store import RunStatus, RunStore
+from cokitting.store import CellEvent, RunStatus, RunStore, describe
 
 STATION = """
 name: cli-cell
@@ -87,6 +87,25 @@ def test_a_port_in_use_is_refused(station_file: Path, tmp_path: Path) -> None:
         )
     assert result.exit_code == 2
     assert f"cannot serve on 127.0.0.1:{port}" in result.stderr
+    assert result.stderr.count("\n") == 1 and "Traceback" not in result.stderr  # one line
+    with RunStore(f"sqlite:///{tmp_path}/r.db") as store:
+        assert store.runs() == []  # and no run left behind
+
+
+def test_a_robot_out_of_reach_is_refused_before_a_run_is_made(
+    station_file: Path, tmp_path: Path
+) -> None:
+    with socket.socket() as closed:
+        closed.bind(("127.0.0.1", 0))
+        port = closed.getsockname()[1]  # nobody listens there
+    db = f"sqlite:///{tmp_path}/r.db"
+    arguments = ["--robot", f"127.0.0.1:{port}", "--robot-timeout", "0.3", "--port", "0"]
+    result = CliRunner().invoke(app, ["cell", str(station_file), *arguments, "--db", db])
+    assert result.exit_code == 2
+    assert f"--robot: cannot reach the robot at 127.0.0.1:{port} within 0.3 s" in result.stderr
+    assert result.stderr.count("\n") == 1
+    with RunStore(db) as store:
+        assert store.runs() == []
 
 
 def test_robot_addresses() -> None:
@@ -154,6 +173,7 @@ def test_the_cell_against_the_robot_simulator_command(
             db,
             "--press-guard",
             "0",
+            "--autostart",
             "--exit-when-done",
         ],
         stdin=subprocess.DEVNULL,
@@ -191,7 +211,9 @@ def test_the_cell_against_the_robot_simulator_command(
 
 def _confirm(client: httpx.Client, count: int | None) -> None:
     """Confirm instructions as they come: ``count`` of them, or until the run is over (the
-    cell, told to exit when done, then stops serving)."""
+    cell, told to exit when done, then stops serving). As the supervisor, answer that a
+    pick the robot forgot (its embedded controller restarted with the cell) is not in the
+    box."""
     done, deadline = 0, time.monotonic() + 60
     while (count is None or done < count) and time.monotonic() < deadline:
         try:
@@ -201,6 +223,10 @@ def _confirm(client: httpx.Client, count: int | None) -> None:
             if view["token"] is not None:
                 answer = client.post("/api/done", json={"token": view["token"]}).json()
                 done += answer["result"] == "accepted"
+            question = client.get("/api/supervisor").json()["question"]
+            if question is not None and question["required"]:
+                resolution = {"job": question["job"], "placed": False}
+                client.post("/api/supervisor/resolve", json=resolution)
         except httpx.TransportError:
             if count is None:
                 return
@@ -226,7 +252,7 @@ def test_ctrl_c_mid_kit_then_the_run_resumes(
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     db = f"sqlite:///{tmp_path / 'runs.db'}"
     command = [*COKIT, "cell", str(station_file), "--port", "0", "--db", db,
-               "--press-guard", "0", "--exit-when-done"]  # fmt: skip
+               "--press-guard", "0", "--autostart", "--exit-when-done"]  # fmt: skip
     first = subprocess.Popen(  # a robot at its own pace: mid-kit still when the signal comes
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
     )
@@ -264,3 +290,56 @@ def test_ctrl_c_mid_kit_then_the_run_resumes(
     assert again.status == RunStatus.FINISHED
     assert all(p in stored.picks for p in before)
     assert sorted(p.object for p in stored.picks) == ["1", "3", "6", "8"]
+
+
+@pytest.mark.slow
+def test_one_coordinator_per_run_and_kill_9_then_the_run_resumes_at_once(
+    station_file: Path, tmp_path: Path, processes: list[subprocess.Popen[str]]
+) -> None:
+    """A second `cokit cell` on the run another one drives is refused, saying who drives it;
+    once that one is killed (kill -9: it gives nothing up), the next takes the run at once."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    robot = subprocess.Popen(
+        [*COKIT, "robot-sim", str(station_file), "--port", "0", "--speed", "4"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        env=env,
+    )
+    processes.append(robot)
+    robot_port = _read_until(robot, r"simulator on 127\.0\.0\.1:(\d+)").group(1)
+    db = f"sqlite:///{tmp_path / 'runs.db'}"
+    command = [*COKIT, "cell", str(station_file), "--robot", f"127.0.0.1:{robot_port}",
+               "--port", "0", "--db", db, "--press-guard", "0", "--autostart",
+               "--exit-when-done"]  # fmt: skip
+    first = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    processes.append(first)
+    with httpx.Client(
+        base_url=_read_until(first, r"worker's screen: (http://\S+)/").group(1)
+    ) as client:
+        _confirm(client, 1)
+    second = subprocess.run(
+        command, capture_output=True, text=True, env=env, timeout=60, check=False
+    )
+    assert second.returncode == 2
+    assert "is driven by cokit cell on" in second.stderr and "Traceback" not in second.stderr
+    first.send_signal(signal.SIGKILL)
+    first.wait()
+    third = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
+    processes.append(third)
+    with httpx.Client(
+        base_url=_read_until(third, r"worker's screen: (http://\S+)/").group(1)
+    ) as client:
+        _confirm(client, None)
+    _out, errors = third.communicate(timeout=30)
+    assert third.returncode == 0, errors
+    with RunStore(db) as store:
+        [summary] = store.runs()
+        stored = store.load(summary.id)
+    assert summary.status == RunStatus.FINISHED
+    assert sorted(p.object for p in stored.picks) == ["1", "3", "6", "8"]
+    resumed = [n for n in stored.notes if n.kind == CellEvent.COORDINATOR_RESUMED]
+    assert len(resumed) == 1 and "taken over from cokit cell on" in describe(resumed[0])

@@ -89,6 +89,7 @@ class PendingPick:
     place: bool = True
     holding: bool = False  # the controller reported it holding above the box
     place_sent_at: float | None = None
+    checked: bool = True  # against the controller's status (an adopted pick: not yet)
 
 
 class LinkLostError(Exception):
@@ -197,7 +198,9 @@ class RobotDriver:
         ``accepted``: the controller had taken it."""
         if self._pending is not None:
             raise RobotBusyError(f"job {self._pending.job} is already pending")
-        self._pending = PendingPick(job, object_id, sent=True, accepted=accepted, place=place)
+        self._pending = PendingPick(
+            job, object_id, sent=True, accepted=accepted, place=place, checked=False
+        )
         self._last_job = max(self._last_job, job)
 
     def forget(self) -> None:
@@ -261,18 +264,7 @@ class RobotDriver:
         self._pick_sent_at = None
         log.info("robot link up: %s, protocol version %d", self.controller, version)
         await self.events.put(LinkUp(self.controller or "?", version))
-        pending = self._pending
-        if pending is not None and pending.sent and first.job > pending.job:
-            await self._lost(pending, first.job)
-        elif pending is not None and pending.sent and first.job < pending.job:
-            if pending.accepted or restarted:
-                await self._forgot(pending, first)
-            else:
-                self._send_pick()  # it never got it
-        elif pending is not None and not pending.sent:
-            self._send_pick()
-        elif pending is not None and pending.place and first.state != RobotState.DONE:
-            self._send_place()  # it may have been lost with the connection
+        await self._reconcile(first, restarted)
         await self._on_status(first)
         heartbeat = asyncio.create_task(self._heartbeat(writer))
         try:
@@ -372,6 +364,26 @@ class RobotDriver:
 
     # What the controller says.
 
+    async def _reconcile(self, status: Status, restarted: bool) -> None:
+        """What becomes of the pending pick, by the controller's status when the link came
+        up (or, for a pick adopted on a link already up, its next status); see the
+        protocol's rule 3."""
+        pending = self._pending
+        if pending is None:
+            return
+        pending.checked = True
+        if pending.sent and status.job > pending.job:
+            await self._lost(pending, status.job)
+        elif pending.sent and status.job < pending.job:
+            if pending.accepted or restarted:
+                await self._forgot(pending, status)
+            else:
+                self._send_pick()  # it never got it
+        elif not pending.sent:
+            self._send_pick()
+        elif pending.place and status.state != RobotState.DONE:
+            self._send_place()  # it may have been lost with the connection
+
     def _restarted(self, first: Status) -> bool:
         """The controller restarted since it last reported: its job or its button counter
         went back."""
@@ -411,6 +423,8 @@ class RobotDriver:
             self._refuse(message.encode(), "unexpected after the handshake")
 
     async def _on_status(self, status: Status) -> None:
+        if self._pending is not None and not self._pending.checked:
+            await self._reconcile(status, restarted=False)
         pending = self._pending
         if status.state != RobotState.IDLE and status.job > self._last_job:
             self._refuse(status.encode(), f"job {status.job} was never asked for")
@@ -525,9 +539,11 @@ class RobotDriver:
             pending.place_sent_at = asyncio.get_running_loop().time()
 
     def _trouble(self, problem: str) -> None:
-        """Note why the link is not up; said once on the log, not on every retry."""
+        """Note why the link is not up; said once on the log, not on every retry (and
+        before the first connection only as news: a start that fails says it once)."""
         if problem != self.stats.problem:
-            log.warning("robot: %s", problem)
+            level = logging.WARNING if self.stats.connections else logging.DEBUG
+            log.log(level, "robot: %s", problem)
         self.stats.set_problem(problem)
 
     def _refuse(self, line: str, reason: str) -> None:

@@ -177,7 +177,7 @@ def fail(message: str, status: int = BAD_INPUT) -> NoReturn:
 
     from cokitting.cli.console import err
 
-    err.print(f"[bold red]error:[/] {escape(message)}")
+    err.print(f"[bold red]error:[/] {escape(message)}", soft_wrap=True)  # one line
     raise typer.Exit(status)
 
 

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from cokitting.cell.setup import DEFAULT_PRESS_GUARD
+from cokitting.cell.setup import DEFAULT_PRESS_GUARD, DEFAULT_ROBOT_TIMEOUT
 from cokitting.cli.app import DbOption, StationArgument, commands, fail, positive, station_of
 from cokitting.cli.console import err, out
 from cokitting.execution import Mode
@@ -93,6 +93,21 @@ def cell_command(
             min=0, help="Seconds after an instruction appears in which a press is ignored."
         ),
     ] = DEFAULT_PRESS_GUARD,
+    robot_timeout: Annotated[
+        float,
+        typer.Option(
+            parser=positive,
+            metavar="SECONDS",
+            help="How long the robot may be out of reach: before a new run starts, and in a "
+            "run before the kit is planned without it.",
+        ),
+    ] = DEFAULT_ROBOT_TIMEOUT,
+    autostart: Annotated[
+        bool,
+        typer.Option(
+            "--autostart", help="Start the first kit at once, not when the worker presses START."
+        ),
+    ] = False,
     fresh: Annotated[
         bool, typer.Option("--fresh", help="Start a new run instead of resuming the last one.")
     ] = False,
@@ -114,7 +129,15 @@ def cell_command(
         fail(str(exc))
     station = station_of(station_file)
     try:
-        setup = cell_setup(station, mode, kits=kits, seed=seed, press_guard=press_guard)
+        setup = cell_setup(
+            station,
+            mode,
+            kits=kits,
+            seed=seed,
+            press_guard=press_guard,
+            robot_timeout=robot_timeout,
+            autostart=autostart,
+        )
     except (StationError, ValueError) as exc:
         fail(str(exc))
     try:
@@ -138,9 +161,10 @@ async def _serve(
     exit_when_done: bool,
 ) -> None:
     """Serve until every kit is done (and then, unless told to exit, until stopped). Ctrl-C
-    and SIGTERM stop the cell cleanly: an unfinished run stays in the store, to resume."""
-    from cokitting.cell.resume import ResumeError
-    from cokitting.cell.runner import EmbeddedRobot, LiveCell
+    and SIGTERM stop the cell cleanly: an unfinished run stays in the store, to resume. A
+    start that cannot be (the port taken, the robot out of reach, the run driven by another
+    coordinator) says why in one line and leaves no run behind."""
+    from cokitting.cell.runner import CellStartError, EmbeddedRobot, LiveCell
 
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
@@ -149,12 +173,8 @@ async def _serve(
     cell = LiveCell(setup, options, store, planner)
     try:
         await cell.start()
-    except ResumeError as exc:
-        await cell.close()
-        fail(f"cannot resume the station's last run: {exc}; start anew with --fresh")
-    except OSError as exc:
-        await cell.close()
-        fail(f"--host/--port: cannot serve on {cell.options.host}:{cell.options.port}: {exc}")
+    except CellStartError as exc:
+        fail(str(exc))
     assert cell.coordinator is not None
     coordinator = cell.coordinator
     what = f"resumed run {cell.resumed}" if cell.resumed else f"run {coordinator.run_id}"
@@ -163,6 +183,8 @@ async def _serve(
     err.print(f"live cell: {what}, {len(cell.setup.kits)} kits, robot: {where}")
     out.print(f"worker's screen: {cell.url}/")
     out.print(f"supervisor:      {cell.url}/supervisor")
+    if coordinator.snapshot().awaiting_start:
+        err.print("the kit starts when the worker presses START on the screen")
     try:
         await _until(stop, cell.wait())
         if coordinator.finished.is_set() and not stop.is_set():
