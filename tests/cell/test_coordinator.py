@@ -39,6 +39,7 @@ from cokitting.execution import (
     RobotStarted,
     RobotUnavailable,
     SolverPlanner,
+    WorkerChose,
     crosses,
     run_violations,
 )
@@ -1134,3 +1135,55 @@ def test_a_controller_of_version_1_gets_no_pick_before_the_box_is_changed(
     robot = [p for p in stored.picks if p.agent == Agent.ROBOT]
     assert robot and all(p.start >= kit.box_change_end for p in robot)
     assert CellEvent.BOX_HOLD in [n.kind for n in stored.notes]
+
+
+# ---- the worker's say -------------------------------------------------------------------
+
+
+async def until_the_screen(cell: FakeCell, wanted: Callable[[WorkerView], bool]) -> None:
+    """Play on until the worker's screen shows what ``wanted`` looks for."""
+    await play(cell, until=lambda c: wanted(c.view))
+    assert wanted(cell.view), "the run ended before the screen showed it"
+
+
+@pytest.mark.parametrize("agent", [Agent.ROBOT, Agent.HUMAN])
+def test_the_workers_say_re_plans_with_the_object_pinned_and_is_replayed(
+    run: Any, station: Station, store: RunStore, agent: Agent
+) -> None:
+    setup = setup_of(station, kits=2)
+    offered = (lambda v: v.give is not None) if agent == Agent.ROBOT else (lambda v: v.take)
+
+    async def scenario() -> tuple[int, str]:
+        time = ManualTime()
+        async with fake_cell(setup, store, time=time) as cell:
+            await until_the_screen(cell, offered)
+            view = cell.view
+            object_id = view.give if agent == Agent.ROBOT else view.take
+            assert object_id is not None
+            assert await cell.coordinator.choose(object_id, agent) == ""
+            await cell.coordinator.settled()
+            plan = cell.coordinator.snapshot().plan
+            assert plan is not None and plan.cause == Cause.WORKER_CHOICE
+            assert plan.schedule.pick(object_id).agent == agent  # pinned
+            said = " | ".join(cell.coordinator.supervisor_view().events)
+            assert f"the worker {'gave' if agent == Agent.ROBOT else 'took'} {object_id}" in said
+            late = await cell.coordinator.choose(object_id, agent)
+            assert late  # said once: a second time is refused, saying why
+            await cell.wait(0.1)
+            run_id = cell.coordinator.run_id or 0
+        async with fake_cell(setup, store, resume=run_id, time=time) as again:
+            again.accepted.update(job for job, _ in again.link.adopted)
+            assert again.coordinator.executor is not None
+            assert again.coordinator.executor.pins == {object_id: agent}  # replayed
+            await play(again)
+        return run_id, object_id
+
+    run_id, object_id = run(scenario())
+    stored = store.load(run_id)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    [pick] = [p for p in stored.picks if p.object == object_id and p.kit == 0]
+    assert pick.agent == agent
+    chosen = [r.event for r in stored.inputs if isinstance(r.event, WorkerChose)]
+    assert [(e.object, e.agent) for e in chosen] == [(object_id, agent)]
+    assert "Decisions of the worker and the supervisor" in run_report(stored)

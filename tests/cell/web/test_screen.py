@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from cokitting.cell.setup import cell_setup
-from cokitting.execution import ExecutorEvent, Mode, run_violations
+from cokitting.execution import ExecutorEvent, Mode, WorkerChose, run_violations
 from cokitting.model import Agent
 from cokitting.station import Station
 from cokitting.store import PressIgnoredNote, PressSource, RunStatus, RunStore
@@ -287,3 +287,57 @@ def test_phone_and_tablet_layouts(
             supervisor.screenshot(path=str(screens / f"supervisor-{name}.png"), full_page=True)
         supervisor.close()
     assert len(list(screens.glob("*-portrait.png"))) >= 4
+
+
+def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Path) -> None:
+    """ "Robot, take it" gives the pick shown to the robot; "I'll take it" takes the robot's
+    next one: each re-plans at once, and is in the store and the supervisor's events."""
+    setup = cell_setup(station, Mode.ONLINE, kits=2, press_guard=0.0, autostart=True)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    with CellThread(setup, station, store, speed=1.0) as cell:
+        supervisor = page.context.new_page()
+        supervisor.goto(cell.url + "/supervisor")
+        page.goto(cell.url + "/")
+        chosen: dict[str, str] = {}
+        token = ""
+        while len(chosen) < 2:
+            page.wait_for_function(NEXT_INSTRUCTION, arg=token)
+            instruction, token, _ = shown(page)
+            assert instruction not in ("finished", "fault"), "no say was offered"
+            if "robot" not in chosen and page.is_visible("#give"):
+                chosen["robot"] = page.inner_text("#object")
+                page.click("#give")  # the robot takes the pick shown
+                page.wait_for_function(
+                    "o => document.getElementById('object').textContent !== o "
+                    "|| document.body.dataset.instruction !== 'pick'",
+                    arg=chosen["robot"],
+                )
+                continue
+            if "human" not in chosen and page.is_visible("#take"):
+                taken = page.inner_text("#take").removeprefix("I'll take ")
+                chosen["human"] = taken
+                page.click("#take")  # the worker takes the robot's next pick
+                page.wait_for_function(
+                    "t => { const b = document.getElementById('take');"
+                    " return b.hidden || b.textContent !== `I'll take ${t}`; }",
+                    arg=taken,
+                )
+                token = ""  # the pick shown may stay: look again at once
+                continue
+            page.click("#done")
+        for verb, agent in (("gave", "robot"), ("took", "human")):
+            supervisor.wait_for_function(
+                "text => document.getElementById('events').textContent.includes(text)",
+                arg=f"the worker {verb} {chosen[agent]}",
+            )
+        supervisor.close()
+        run_id = cell.cell.coordinator.run_id or 0
+    stored = store.load(run_id)
+    decisions = {
+        (r.event.object, r.event.agent.value)
+        for r in stored.inputs
+        if r.event.kind == "worker_chose"
+    }
+    assert decisions == {(chosen["robot"], "robot"), (chosen["human"], "human")}
+    causes = [p.cause.value for p in stored.plans]
+    assert causes.count("worker_choice") == 2
