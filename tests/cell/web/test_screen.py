@@ -336,7 +336,7 @@ def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Pa
     decisions = {
         (r.event.object, r.event.agent.value)
         for r in stored.inputs
-        if r.event.kind == "worker_chose"
+        if isinstance(r.event, WorkerChose)
     }
     assert decisions == {(chosen["robot"], "robot"), (chosen["human"], "human")}
     causes = [p.cause.value for p in stored.plans]
