@@ -40,7 +40,7 @@ import functools
 import logging
 from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from sqlalchemy.exc import SQLAlchemyError
 
@@ -206,8 +206,22 @@ class _Wake:
 _Input = _Press | _Choice | _Resolve | _Timer | _RobotTimeout | _LeaseDue | _Wake | LinkEvent
 
 
-class StartError(RuntimeError):
-    """The coordinator cannot drive the run it was given (e.g. its lease is held)."""
+@dataclass
+class _Batch:
+    """The executor's records of one input, written to the store in one transaction once
+    the input is taken in: a press costs one commit, not one per record, and an input and
+    what it led to are in the store together or not at all."""
+
+    writer: RunWriter
+    records: list[Record] = field(default_factory=list)
+
+    def record(self, record: Record, /) -> None:
+        self.records.append(record)
+
+    def flush(self) -> None:
+        if self.records:
+            records, self.records = self.records, []
+            self.writer.record_all(records)
 
 
 def plain_words(error: BaseException) -> str:
@@ -244,6 +258,7 @@ class Coordinator:
         self.lease_seconds = lease_seconds
         self.executor: Executor | None = None
         self.writer: RunWriter | None = None
+        self._batch: _Batch | None = None
         self.clock = RunClock(self.time_source.time(), self.time_source)
         self.finished = asyncio.Event()
         self._recent = MemoryRecorder()  # the executor's records not taken in yet
@@ -339,11 +354,12 @@ class Coordinator:
             lease=(self.owner, self.time_source.time()),
         )
         self._leased = True
+        self._batch = _Batch(self.writer)
         self.executor = Executor(
             self.setup.kits,
             self.setup.settings,
             planner=self.planner,
-            recorder=Fanout((self.writer, self._recent)),
+            recorder=Fanout((self._batch, self._recent)),
         )
         self._note(CoordinatorStartedNote(*self._stamp(), run=self.writer.run_id))
 
@@ -374,7 +390,8 @@ class Coordinator:
         self.writer = self.store.writer(run_id)
         if stored.inputs_derived:  # a run of schema 1: its inputs are recorded from now on
             self.writer.record_all(stored.inputs)
-        missing = MissingOnly.over(self.writer, stored)
+        self._batch = _Batch(self.writer)
+        missing = MissingOnly.over(self._batch, stored)
         self.executor = Executor(
             self.setup.kits,
             self.setup.settings,
@@ -384,6 +401,7 @@ class Coordinator:
         pending_timers: set[float] = set()
         for record in stored.inputs:
             self._apply(record.event, self.executor.feed(record.event), pending_timers)
+        self._batch.flush()  # what the store lacked (a coordinator killed between writes)
         if missing.unmatched_picks:
             raise ResumeError(
                 f"run {run_id} does not replay: stored picks {sorted(missing.unmatched_picks)} "
@@ -676,7 +694,7 @@ class Coordinator:
         """Feed the executor (off the event loop: it may plan) and take in its commands."""
         assert self.executor is not None
         async with self._feeding:
-            commands = await asyncio.to_thread(self.executor.feed, event)
+            commands = await asyncio.to_thread(self._feed_and_record, event)
             self._take_in(say=True)
             timers: set[float] = set()
             self._apply(event, commands, timers)
@@ -684,6 +702,12 @@ class Coordinator:
                 self._arm(at)
             if isinstance(event, _SAID):
                 self._log_line(describe(InputRecord(0, event)).removeprefix("fed: "), event.time)
+
+    def _feed_and_record(self, event: Event) -> list[Command]:
+        assert self.executor is not None and self._batch is not None
+        commands = self.executor.feed(event)
+        self._batch.flush()
+        return commands
 
     def _take_in(self, *, say: bool) -> None:
         """Keep what the screens need of the executor's new records (and, if ``say``, put
