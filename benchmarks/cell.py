@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import os
 import re
 import signal
@@ -42,7 +43,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from playwright.sync_api import BrowserContext, Page, sync_playwright
+from playwright.sync_api import BrowserContext, Page, Playwright, sync_playwright
 from rich.console import Console
 from rich.progress import Progress
 
@@ -138,18 +139,23 @@ def start_cell(*options: str) -> tuple[subprocess.Popen[str], str]:
 @contextmanager
 def browser(profile: str) -> Iterator[BrowserContext]:
     """A headless Chromium with its own profile folder."""
-    with sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            profile,
-            executable_path=str(CHROMIUM),
-            args=CHROMIUM_ARGS,
-            headless=True,
-            viewport={"width": 1280, "height": 800},
-        )
-        try:
-            yield context
-        finally:
-            context.close()
+    with sync_playwright() as p, chromium(p, profile) as context:
+        yield context
+
+
+@contextmanager
+def chromium(playwright: Playwright, profile: str) -> Iterator[BrowserContext]:
+    context = playwright.chromium.launch_persistent_context(
+        profile,
+        executable_path=str(CHROMIUM),
+        args=CHROMIUM_ARGS,
+        headless=True,
+        viewport={"width": 1280, "height": 800},
+    )
+    try:
+        yield context
+    finally:
+        context.close()
 
 
 def press_start(page: Page) -> None:
@@ -199,11 +205,15 @@ def measure_presses(
     )  # fmt: skip
     gantt: list[float] = []
     try:
-        with browser(f"{folder}/presses-{int(supervisor)}") as context:
-            watcher = context.new_page() if supervisor else None
-            if watcher is not None:
+        with sync_playwright() as p, contextlib.ExitStack() as screens:
+            # the supervisor's screen in a browser of its own, as on its own device (a
+            # background tab's frames would wait for the tab to be shown)
+            watcher = None
+            if supervisor:
+                watcher = screens.enter_context(chromium(p, f"{folder}/supervisor")).new_page()
                 watcher.goto(url + "/supervisor")
-            page = context.new_page()
+            worker = chromium(p, f"{folder}/worker-{int(supervisor)}")
+            page = screens.enter_context(worker).new_page()
             page.goto(url + "/")
             page.wait_for_selector("#rack .slot")
             press_start(page)

@@ -702,6 +702,7 @@ class Coordinator:
                 self._arm(at)
             if isinstance(event, _SAID):
                 self._log_line(describe(InputRecord(0, event)).removeprefix("fed: "), event.time)
+            self._publish()  # the screens at once; a robot pick goes out after, noted first
 
     def _feed_and_record(self, event: Event) -> list[Command]:
         assert self.executor is not None and self._batch is not None
