@@ -62,6 +62,16 @@ from cokitting.store.codec import (
 )
 from cokitting.store.config import RunConfig
 from cokitting.store.errors import StoreError
+from cokitting.store.lease import (
+    LEASE_SECONDS,
+    Lease,
+    Owner,
+    acquire,
+    holder,
+    new_lease,
+    release,
+    renew,
+)
 from cokitting.store.legacy import legacy_inputs, legacy_note
 from cokitting.store.migrations import check_known, stored_version, upgrade
 from cokitting.store.runlog import LogEntry, Note, describe
@@ -286,9 +296,11 @@ class RunStore:
         baseline_id: int | None = None,
         status: RunStatus = RunStatus.RUNNING,
         worker: str = "",
+        lease: tuple[Owner, float] | None = None,
     ) -> RunWriter:
         """Create a run (running, or queued for a writer to start later) and return the
-        recorder that fills it in; ``worker`` is whose picks it records."""
+        recorder that fills it in; ``worker`` is whose picks it records; ``lease``: (its
+        owner, now), the run is created held."""
         self._writable()
         row = RunRow(
             created_at=_now(),
@@ -302,6 +314,7 @@ class RunStore:
             config=config.model_dump(mode="json", exclude_none=True),
             baseline_id=baseline_id,
             worker=worker,
+            lease=None if lease is None else new_lease(*lease),
         )
         with Session(self.engine) as session:
             session.add(row)
@@ -337,6 +350,33 @@ class RunStore:
             session.commit()
         for run_id in running:
             RunWriter(self.engine, run_id).fail(note)
+
+    # ---- the lease of a live run (`lease`) --------------------------------------------
+
+    def acquire_lease(
+        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+    ) -> Lease | None:
+        """Take the run over for ``owner``; `LeaseHeldError` says who holds it, if anyone.
+        Returns the run-out lease of another coordinator it took over, if any."""
+        self._writable()
+        return acquire(self.engine, run_id, owner, now, seconds)
+
+    def renew_lease(
+        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+    ) -> None:
+        """The holder's heartbeat; `LeaseLostError` if the run was taken over."""
+        self._writable()
+        renew(self.engine, run_id, owner, now, seconds)
+
+    def release_lease(self, run_id: int, owner: Owner) -> None:
+        self._writable()
+        release(self.engine, run_id, owner)
+
+    def lease(self, run_id: int, now: float | None = None) -> Lease | None:
+        """The run's lease, if one is alive (at ``now``, Unix seconds)."""
+        if "lease" not in self._columns.get(RunRow.__tablename__, set()):
+            return None
+        return holder(self.engine, run_id, now)
 
     def set_baseline(self, run_id: int, baseline_id: int) -> None:
         self._writable()
