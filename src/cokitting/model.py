@@ -7,8 +7,6 @@ against: keep them.
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Mapping, Sequence
 from enum import StrEnum
 from typing import Annotated, Any, Self
@@ -20,9 +18,22 @@ from pydantic import (
     Field,
     ValidationError,
     field_serializer,
-    field_validator,
     model_validator,
 )
+
+from cokitting.bounds import (
+    MAX_KIT_OBJECTS,
+    MAX_STRAIN,
+    Flag,
+    Fraction,
+    Number,
+    PickSeconds,
+    PlanSeconds,
+    Position,
+    Strain,
+    WaitSeconds,
+)
+from cokitting.documents import DecodeError, decode_json
 
 
 class Agent(StrEnum):
@@ -58,12 +69,6 @@ class ScheduleError(InputError):
 _FROZEN = ConfigDict(frozen=True, extra="forbid")
 
 
-def _finite(value: float, name: str) -> float:
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number")
-    return value
-
-
 def _compact_number(value: float) -> float | int:
     """Write integral numbers as integers (a REBA strain of 6, not 6.0)."""
     return int(value) if float(value).is_integer() else value
@@ -85,16 +90,11 @@ class KitObject(BaseModel):
     model_config = _FROZEN
 
     id: ObjectId
-    x: float
-    human_duration: float = Field(gt=0)
-    robot_duration: float | None = Field(default=None, gt=0)
-    strain: float = Field(ge=0)
-    robot_can_pick: bool = True
-
-    @field_validator("x", "human_duration", "robot_duration", "strain")
-    @classmethod
-    def _is_finite(cls, value: float | None) -> float | None:
-        return None if value is None else _finite(value, "value")
+    x: Position
+    human_duration: PickSeconds
+    robot_duration: PickSeconds | None = None
+    strain: Strain
+    robot_can_pick: Flag = True
 
     @model_validator(mode="after")
     def _robot_duration_when_pickable(self) -> Self:
@@ -116,24 +116,14 @@ class Instance(BaseModel):
 
     model_config = _FROZEN
 
-    objects: tuple[KitObject, ...] = Field(min_length=1)
-    alpha: float = Field(ge=0, le=1)
-    box_change_time: float = Field(ge=0)
-    first: bool = True
-    human_remaining: float | None = Field(default=None, ge=0)
-    robot_remaining: float | None = Field(default=None, ge=0)
-    human_x: float | None = None
-    robot_x: float | None = None
-
-    @field_validator("alpha", "box_change_time", "human_remaining", "robot_remaining")
-    @classmethod
-    def _is_finite(cls, value: float | None) -> float | None:
-        return None if value is None else _finite(value, "value")
-
-    @field_validator("human_x", "robot_x")
-    @classmethod
-    def _position_finite(cls, value: float | None) -> float | None:
-        return None if value is None else _finite(value, "position")
+    objects: tuple[KitObject, ...] = Field(min_length=1, max_length=MAX_KIT_OBJECTS)
+    alpha: Fraction
+    box_change_time: WaitSeconds
+    first: Flag = True
+    human_remaining: WaitSeconds | None = None
+    robot_remaining: WaitSeconds | None = None
+    human_x: Position | None = None
+    robot_x: Position | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> Self:
@@ -179,8 +169,8 @@ class Pick(BaseModel):
 
     object: str
     agent: Agent
-    start: float
-    end: float
+    start: PlanSeconds
+    end: PlanSeconds
 
 
 class Schedule(BaseModel):
@@ -193,14 +183,14 @@ class Schedule(BaseModel):
     model_config = _FROZEN
 
     status: Status
-    objective: float | None
-    makespan: float | None
-    strain: float | None
-    t_max: float
-    s_max: float
+    objective: Number | None
+    makespan: PlanSeconds | None
+    strain: Number | None = Field(ge=0, le=MAX_KIT_OBJECTS * MAX_STRAIN)
+    t_max: PlanSeconds
+    s_max: Number = Field(ge=0, le=MAX_KIT_OBJECTS * MAX_STRAIN)
     solver: str
-    solve_seconds: float
-    bound: float | None = None
+    solve_seconds: Number = Field(ge=0)
+    bound: Number | None = None
     picks: tuple[Pick, ...] = ()
 
     @property
@@ -246,8 +236,11 @@ def _describe_location(loc: tuple[int | str, ...], data: Any) -> str:
 def validation_problems(error: ValidationError, data: Any) -> list[str]:
     """Readable lines, one per problem, naming the field and, where there is one, the object."""
     problems = []
-    for item in error.errors():
+    errors = error.errors()
+    for item in errors:
         loc = tuple(k for k in item["loc"] if k not in ("function-after", "function-before"))
+        if item["type"] == "too_short" and _has_inner_error(errors, item["loc"]):
+            continue  # a list left short by its own bad items: the items say what is wrong
         message = item["msg"].removeprefix("Value error, ")
         if item["type"] == "extra_forbidden":
             message = "unknown field"
@@ -256,13 +249,17 @@ def validation_problems(error: ValidationError, data: Any) -> list[str]:
     return problems
 
 
+def _has_inner_error(errors: Sequence[Any], loc: tuple[int | str, ...]) -> bool:
+    return any(len(e["loc"]) > len(loc) and e["loc"][: len(loc)] == loc for e in errors)
+
+
 def parse_instance(data: Any, source: str | None = None) -> Instance:
     """Validate raw data (a mapping, or JSON text) into an `Instance`, or raise `InstanceError`."""
     if isinstance(data, str | bytes):
         try:
-            data = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise InstanceError([f"not valid JSON: {exc}"], source) from None
+            data = decode_json(data)
+        except DecodeError as exc:
+            raise InstanceError([str(exc)], source) from None
     if not isinstance(data, Mapping):
         raise InstanceError(["an instance must be a JSON object"], source)
     try:
@@ -275,9 +272,11 @@ def parse_schedule(data: Any, source: str | None = None) -> Schedule:
     """Validate raw data (a mapping, or JSON text) into a `Schedule`, or raise `ScheduleError`."""
     if isinstance(data, str | bytes):
         try:
-            data = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise ScheduleError([f"not valid JSON: {exc}"], source) from None
+            data = decode_json(data)
+        except DecodeError as exc:
+            raise ScheduleError([str(exc)], source) from None
+    if not isinstance(data, Mapping):
+        raise ScheduleError(["a schedule must be a JSON object"], source)
     try:
         return Schedule.model_validate(data)
     except ValidationError as exc:

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 import cokitting
 from cokitting.cli import app
-from cokitting.cli.app import COMMANDS, command_group, load_command, old_spellings, positive
+from cokitting.cli.app import COMMANDS, command_group, load_command, number_in, old_spellings
 from cokitting.examples import example_text
 
 runner = CliRunner()
@@ -107,11 +107,13 @@ def test_an_old_spelling_still_works_with_a_note_and_is_not_in_the_help() -> Non
     assert "--output" not in runner.invoke(demo, ["--help"]).stdout
 
 
-@pytest.mark.parametrize("text", ["0", "-1", "nan", "x"])
-def test_positive_refuses_what_is_not_more_than_zero(text: str) -> None:
+@pytest.mark.parametrize("text", ["0", "-1", "nan", "inf", "-inf", "11", "1e400", "x"])
+def test_a_number_option_refuses_what_is_not_finite_and_within_its_bounds(text: str) -> None:
+    parse = number_in(0, 10, above=True)
     with pytest.raises(ValueError):
-        positive(text)
-    assert positive("0.5") == 0.5
+        parse(text)
+    assert parse("0.5") == 0.5
+    assert parse(10.0) == 10.0
 
 
 @pytest.mark.parametrize(

@@ -8,8 +8,9 @@ comes from `COMMANDS`. A command module imports what its command needs inside th
 from __future__ import annotations
 
 import importlib
+import math
 import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -166,12 +167,20 @@ WorkersOption = Annotated[
 ]
 
 
-def positive(value: str | float) -> float:
-    """An option's number that must be more than 0 (typer's ``min=`` allows the bound)."""
-    number = float(value)
-    if not number > 0:
-        raise ValueError(f"must be positive, got {value}")
-    return number
+def number_in(low: float, high: float, *, above: bool = False) -> Callable[[str | float], float]:
+    """An option's parser: a finite number from ``low`` to ``high``, or only more than ``low``
+    when ``above`` (typer's ``min=`` and ``max=`` let NaN through; these refuse it, and inf)."""
+
+    def parse(value: str | float) -> float:
+        number = float(value)
+        if not math.isfinite(number):
+            raise ValueError(f"must be a finite number, got {value}")
+        if (number <= low if above else number < low) or number > high:
+            lowest = f"more than {low:g}" if above else f"at least {low:g}"
+            raise ValueError(f"must be {lowest} and at most {high:g}, got {value}")
+        return number
+
+    return parse
 
 
 def fail(message: str, status: int = BAD_INPUT) -> NoReturn:
@@ -211,14 +220,16 @@ def _respell(args: list[str], renames: Mapping[str, str]) -> list[str]:
 
 
 def read_text(path: str) -> str:
-    """Read a file, or standard input for ``-``."""
-    if path == "-":
-        return sys.stdin.read()
+    """Read a UTF-8 file, or standard input for ``-``; anything else fails the command."""
+    from cokitting.documents import DecodeError, decode_text, read_text_file
+
     try:
-        with open(path, encoding="utf-8") as handle:
-            return handle.read()
-    except OSError as exc:
-        fail(f"{path}: {exc.strerror or exc}")
+        if path != "-":
+            return read_text_file(path)
+        stdin = getattr(sys.stdin, "buffer", None)
+        return sys.stdin.read() if stdin is None else decode_text(stdin.read())
+    except DecodeError as exc:
+        fail(f"{'<stdin>' if path == '-' else path}: {exc}")
 
 
 def station_of(path: Path | None) -> Station:

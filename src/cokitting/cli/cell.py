@@ -13,8 +13,15 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from cokitting.bounds import (
+    MAX_KITS,
+    MAX_PICK_SECONDS,
+    MAX_PRESS_GUARD_SECONDS,
+    MAX_SPEED_FACTOR,
+    MAX_TIME_LIMIT_SECONDS,
+)
 from cokitting.cell.setup import DEFAULT_PRESS_GUARD, DEFAULT_ROBOT_TIMEOUT
-from cokitting.cli.app import DbOption, StationArgument, commands, fail, positive, station_of
+from cokitting.cli.app import DbOption, StationArgument, commands, fail, number_in, station_of
 from cokitting.cli.console import err, out
 from cokitting.cli.worker import DurationsOption, WorkerModelOption
 from cokitting.execution import Mode
@@ -73,17 +80,23 @@ def cell_command(
     ] = 8000,
     mode: Annotated[Mode, typer.Option(help="human, offline or online.")] = Mode.ONLINE,
     kits: Annotated[
-        int | None, typer.Option(min=1, help="How many kits (default: the station's).")
+        int | None,
+        typer.Option(min=1, max=MAX_KITS, help="How many kits (default: the station's)."),
     ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the random kit orders.")] = 0,
     db: DbOption = None,
     time_limit: Annotated[
-        float, typer.Option(parser=positive, metavar="SECONDS", help="Solver seconds per plan.")
+        float,
+        typer.Option(
+            parser=number_in(0, MAX_TIME_LIMIT_SECONDS, above=True),
+            metavar="SECONDS",
+            help="Solver seconds per plan.",
+        ),
     ] = LIVE_TIME_LIMIT,
     speed: Annotated[
         float,
         typer.Option(
-            parser=positive,
+            parser=number_in(0, MAX_SPEED_FACTOR, above=True),
             metavar="FACTOR",
             help="With --robot sim: how many times faster the robot picks.",
         ),
@@ -91,13 +104,15 @@ def cell_command(
     press_guard: Annotated[
         float,
         typer.Option(
-            min=0, help="Seconds after an instruction appears in which a press is ignored."
+            min=0,
+            max=MAX_PRESS_GUARD_SECONDS,
+            help="Seconds after an instruction appears in which a press is ignored.",
         ),
     ] = DEFAULT_PRESS_GUARD,
     robot_timeout: Annotated[
         float,
         typer.Option(
-            parser=positive,
+            parser=number_in(0, MAX_PICK_SECONDS, above=True),
             metavar="SECONDS",
             help="How long the robot may be out of reach: before a new run starts, and in a "
             "run before the kit is planned without it.",
@@ -240,7 +255,9 @@ def robot_sim_command(
     speed: Annotated[
         float,
         typer.Option(
-            parser=positive, metavar="FACTOR", help="How many times faster the robot picks."
+            parser=number_in(0, MAX_SPEED_FACTOR, above=True),
+            metavar="FACTOR",
+            help="How many times faster the robot picks.",
         ),
     ] = 1.0,
 ) -> None:

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from cokitting.bounds import MAX_KITS
 from cokitting.cli.app import DbOption, SeedOption, commands, old_spellings, opened_store
 
 DEMO_KITS = 12
@@ -18,7 +19,7 @@ def demo_command(
     out_dir: Annotated[Path, typer.Option("--out-dir", help="Folder for the report.")] = Path(
         "out/demo"
     ),
-    kits: Annotated[int, typer.Option(min=1, help="Kits to make.")] = DEMO_KITS,
+    kits: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kits to make.")] = DEMO_KITS,
     seed: SeedOption = DEMO_SEED,
     db: DbOption = None,
 ) -> None:

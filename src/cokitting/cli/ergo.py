@@ -14,8 +14,17 @@ import typer
 from rich import box
 from rich.table import Table
 
+from cokitting.bounds import (
+    MAX_HEIGHT_CM,
+    MAX_JITTER_MM,
+    MAX_LOAD_KG,
+    MAX_SMOOTHING_SECONDS,
+    MAX_STATURE_CM,
+    MIN_STATURE_CM,
+)
 from cokitting.cli.app import command_group, commands, fail, old_spellings, read_text
 from cokitting.cli.console import err, out, progress_bar
+from cokitting.documents import DecodeError, decode_json
 from cokitting.ergonomics.angles import Side
 from cokitting.ergonomics.catalogue import MODELS, tabulated_function
 from cokitting.ergonomics.default import default_function_file
@@ -57,7 +66,10 @@ RejectInferred = Annotated[
 Smooth = Annotated[
     float,
     typer.Option(
-        "--smooth", help="Average joints over this trailing window, s (the Kinect: 0.3).", min=0
+        "--smooth",
+        help="Average joints over this trailing window, s (the Kinect: 0.3).",
+        min=0,
+        max=MAX_SMOOTHING_SECONDS,
     ),
 ]
 TrunkTolerance = Annotated[
@@ -79,9 +91,9 @@ def reba_command(
     """Score postures with REBA (Appendix A), every intermediate score shown."""
     text = read_text(file)
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        fail(f"{file}: not valid JSON: {exc}")
+        data = decode_json(text)
+    except DecodeError as exc:
+        fail(f"{file}: {exc}")
     many = isinstance(data, list)
     postures = _postures(data if many else [data], file, many)
     results = [reba_score(p) for p in postures]
@@ -151,8 +163,8 @@ SubjectHeight = Annotated[
     float | None,
     typer.Option(
         "--subject-height",
-        min=100,
-        max=250,
+        min=MIN_STATURE_CM,
+        max=MAX_STATURE_CM,
         help="The subject's stature, cm (if the file lacks it).",
     ),
 ]
@@ -266,7 +278,9 @@ def skeleton_command(
     reject_inferred: RejectInferred = False,
     trunk_tolerance: TrunkTolerance = 0.0,
     smooth: Smooth = 0.0,
-    load: Annotated[float, typer.Option("--load", help="Load in the hand, kg.", min=0)] = 0.0,
+    load: Annotated[
+        float, typer.Option("--load", help="Load in the hand, kg.", min=0, max=MAX_LOAD_KG)
+    ] = 0.0,
     coupling: Annotated[int, typer.Option(help="Coupling score 0-3.", min=0, max=3)] = 0,
     summary_only: Annotated[
         bool, typer.Option("--summary-only", help="Leave out the table of frames.")
@@ -529,11 +543,20 @@ def identify_command(
 
 @ergo.command("table")
 def table_command(
-    worker_height: Annotated[float, typer.Option("--worker-height", help="The worker, cm.")],
+    worker_height: Annotated[
+        float,
+        typer.Option(
+            "--worker-height", min=MIN_STATURE_CM, max=MAX_STATURE_CM, help="The worker, cm."
+        ),
+    ],
     *,
-    weight: Annotated[float, typer.Option("--weight", help="The object's weight, kg.")] = 0.0,
+    weight: Annotated[
+        float, typer.Option("--weight", min=0, max=MAX_LOAD_KG, help="The object's weight, kg.")
+    ] = 0.0,
     model: ModelOption = "default",  # type: ignore[assignment]  # typer parses the default
-    step: Annotated[float, typer.Option(help="Object heights every this many cm.", min=1)] = 7.0,
+    step: Annotated[
+        float, typer.Option(help="Object heights every this many cm.", min=1, max=MAX_HEIGHT_CM)
+    ] = 7.0,
     plot: Annotated[
         Path | None, typer.Option(help="Write a figure like Fig. 3.6/3.7 (.png, .svg, .html).")
     ] = None,
@@ -629,16 +652,23 @@ POSE_SUFFIXES = (".csv", ".json", ".bvh", ".c3d")
 @ergo.command("pose", cls=old_spellings({"--output": "--out"}))
 def pose_command(
     worker_height: Annotated[
-        float, typer.Option("--worker-height", min=100, max=250, help="Stature, cm.")
+        float,
+        typer.Option(
+            "--worker-height", min=MIN_STATURE_CM, max=MAX_STATURE_CM, help="Stature, cm."
+        ),
     ],
     *,
     output: Annotated[
         Path, typer.Option("--out", "-o", help="The recording (.csv, .json, .bvh, .c3d).")
     ],
     arm: Annotated[Side, typer.Option(help="The picking arm.")] = "right",
-    step: Annotated[float, typer.Option(help="Objects every this many cm.", min=1)] = 7.0,
-    frames_per_pick: Annotated[int, typer.Option(help="Frames per object.", min=1)] = 1,
-    noise_mm: Annotated[float, typer.Option(help="Joint jitter, mm (σ).", min=0)] = 0.0,
+    step: Annotated[
+        float, typer.Option(help="Objects every this many cm.", min=1, max=MAX_HEIGHT_CM)
+    ] = 7.0,
+    frames_per_pick: Annotated[int, typer.Option(help="Frames per object.", min=1, max=1000)] = 1,
+    noise_mm: Annotated[
+        float, typer.Option(help="Joint jitter, mm (σ).", min=0, max=MAX_JITTER_MM)
+    ] = 0.0,
     seed: Annotated[int, typer.Option(help="Seed of the jitter.")] = 0,
     skeleton: Annotated[
         str,
@@ -821,7 +851,9 @@ def compare_command(
 @ergo.command("default", cls=old_spellings({"--output": "--out"}))
 def default_command(
     output: Annotated[Path, typer.Option("--out", "-o", help="The function file to write.")],
-    step: Annotated[float, typer.Option(help="Object heights every this many cm.", min=0.5)] = 1.0,
+    step: Annotated[
+        float, typer.Option(help="Object heights every this many cm.", min=0.5, max=MAX_HEIGHT_CM)
+    ] = 1.0,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing file.")] = False,
 ) -> None:
     """Rebuild the default function (the bundled file) from the kinematic human model."""

@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.table import Table
 
-from cokitting.cli.app import commands, fail, positive, read_text
+from cokitting.bounds import MAX_TIME_LIMIT_SECONDS
+from cokitting.cli.app import commands, fail, number_in, read_text
 from cokitting.cli.console import out
+from cokitting.documents import DecodeError, decode_json
 from cokitting.model import (
     Agent,
     Instance,
@@ -43,13 +44,21 @@ def read_instances(paths: list[str]) -> list[tuple[str, Instance]]:
 
 
 def _documents(text: str) -> list[str]:
-    """One JSON document, or one per non-empty line."""
-    try:
-        json.loads(text)
+    """One JSON document, or JSON Lines: one per non-empty line, when the first line is a
+    document of its own (a pretty-printed file with an error is one document, whose error
+    is reported once)."""
+    if _is_json(text):
         return [text]
-    except json.JSONDecodeError:
-        lines = [line for line in text.splitlines() if line.strip()]
-        return lines if len(lines) > 1 else [text]
+    lines = [line for line in text.splitlines() if line.strip()]
+    return lines if len(lines) > 1 and _is_json(lines[0]) else [text]
+
+
+def _is_json(text: str) -> bool:
+    try:
+        decode_json(text)
+    except DecodeError:
+        return False
+    return True
 
 
 def gantt_paths(out_path: Path, count: int) -> list[Path]:
@@ -95,7 +104,12 @@ def schedule_command(
     ],
     solver: Annotated[SolverName, typer.Option(help="The backend.")] = "cpsat",
     time_limit: Annotated[
-        float, typer.Option(parser=positive, metavar="SECONDS", help="Seconds per solve.")
+        float,
+        typer.Option(
+            parser=number_in(0, MAX_TIME_LIMIT_SECONDS, above=True),
+            metavar="SECONDS",
+            help="Seconds per solve.",
+        ),
     ] = DEFAULT_TIME_LIMIT,
     as_json: Annotated[
         bool, typer.Option("--json", help="One schedule per line (JSON Lines).")

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from cokitting.bounds import MAX_KIT_OBJECTS, MAX_KITS
 from cokitting.cli.app import (
     DbOption,
     SeedOption,
@@ -47,7 +48,7 @@ def simulate_command(
         Mode.ONLINE
     ),
     kits: Annotated[
-        int | None, typer.Option(min=1, help="Kits to make (default: the station's).")
+        int | None, typer.Option(min=1, max=MAX_KITS, help="Kits to make (default: the station's).")
     ] = None,
     seed: SeedOption = 0,
     as_json: Annotated[
@@ -202,7 +203,9 @@ def _sizes(text: str) -> tuple[int, ...]:
 def study_alpha_command(
     station_file: StationArgument = None,
     *,
-    kits: Annotated[int, typer.Option(min=1, help="Random kits per kit size.")] = KITS_PER_SIZE,
+    kits: Annotated[
+        int, typer.Option(min=1, max=MAX_KITS, help="Random kits per kit size.")
+    ] = KITS_PER_SIZE,
     sizes: Annotated[str, typer.Option(help="Kit sizes, comma-separated.")] = ",".join(
         map(str, KIT_SIZES)
     ),
@@ -289,9 +292,9 @@ def _stops_as_a_study(url: str | None) -> Iterator[None]:
 def study_experiment_command(
     station_file: StationArgument = None,
     *,
-    cycles: Annotated[int, typer.Option(min=1, help="Kitting cycles.")] = CYCLES,
+    cycles: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kitting cycles.")] = CYCLES,
     objects: Annotated[
-        int, typer.Option(min=1, help="Objects to pick per cycle, at least.")
+        int, typer.Option(min=1, max=MAX_KIT_OBJECTS, help="Objects to pick per cycle, at least.")
     ] = MIN_OBJECTS,
     seed: SeedOption = 0,
     workers: WorkersOption = None,
@@ -375,8 +378,10 @@ def study_worker_command(
             "for several (default: all).",
         ),
     ] = None,
-    kits: Annotated[int, typer.Option(min=1, help="Kits per shift.")] = KITS,
-    seeds: Annotated[int, typer.Option(min=1, help="Shifts per profile, one per seed.")] = SEEDS,
+    kits: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kits per shift.")] = KITS,
+    seeds: Annotated[
+        int, typer.Option(min=1, max=MAX_KITS, help="Shifts per profile, one per seed.")
+    ] = SEEDS,
     seed: SeedOption = 0,
     workers: WorkersOption = None,
     db: DbOption = None,

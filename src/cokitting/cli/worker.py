@@ -47,14 +47,13 @@ WorkerOption = Annotated[
 
 def read_worker_model(path: Path) -> tuple[WorkerDocument, LearnedDurations]:
     """An exported model, or the command fails naming what is wrong with the file."""
+    from cokitting.documents import DecodeError, decode_json, read_text_file
     from cokitting.learning import DocumentError, read_document
 
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        fail(f"--worker-model: {path}: {exc.strerror or exc}")
-    except json.JSONDecodeError as exc:
-        fail(f"--worker-model: {path}: not JSON: {exc}")
+        data = decode_json(read_text_file(path))
+    except DecodeError as exc:
+        fail(f"--worker-model: {path}: {exc}")
     try:
         return read_document(data, str(path))
     except DocumentError as exc:

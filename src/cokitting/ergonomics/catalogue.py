@@ -7,6 +7,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Final
 
+from cokitting.documents import DecodeError, read_text_file
 from cokitting.ergonomics.default import BUNDLED_NAME
 from cokitting.ergonomics.function import ErgonomicFunction, TabulatedFunction, parse_function_file
 from cokitting.ergonomics.thesis import thesis_function_file
@@ -54,7 +55,7 @@ def tabulated_function(model: str) -> TabulatedFunction:
             f"model: {model!r} is neither one of {', '.join(MODELS)} nor a function file"
         )
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ValueError(f"model: {model}: {exc.strerror or exc}") from None
+        text = read_text_file(path)
+    except DecodeError as exc:
+        raise ValueError(f"model: {model}: {exc}") from None
     return TabulatedFunction(parse_function_file(text, str(path)))

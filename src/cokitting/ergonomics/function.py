@@ -28,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from cokitting.documents import DecodeError, decode_json
 from cokitting.ergonomics.reba import load_score, table_c
 from cokitting.model import validation_problems
 
@@ -130,9 +131,9 @@ def parse_function_file(data: Any, source: str | None = None) -> FunctionFile:
     where = f"{source}: " if source else ""
     if isinstance(data, str | bytes):
         try:
-            data = json.loads(data)
-        except json.JSONDecodeError as exc:
-            raise FunctionFileError(f"{where}not valid JSON: {exc}") from None
+            data = decode_json(data)
+        except DecodeError as exc:
+            raise FunctionFileError(f"{where}{exc}") from None
     if not isinstance(data, dict):
         raise FunctionFileError(f"{where}a function file must be a JSON object")
     if data.get("format") != FORMAT:

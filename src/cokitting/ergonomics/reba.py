@@ -22,12 +22,12 @@ import numpy.typing as npt
 from pydantic import (
     BaseModel,
     ConfigDict,
-    Field,
     ValidationError,
     ValidationInfo,
     field_validator,
 )
 
+from cokitting.bounds import Flag, Kilograms, Number, Whole
 from cokitting.model import validation_problems
 
 IntArray = npt.NDArray[np.int64]
@@ -123,30 +123,30 @@ class Posture(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    neck_flexion: float = 0.0
-    neck_twist: float = 0.0
-    neck_side_bend: float = 0.0
-    trunk_flexion: float = 0.0
-    trunk_twist: float = 0.0
-    trunk_side_bend: float = 0.0
-    legs_bilateral: bool = True
-    knee_flexion: float = 0.0
-    sitting: bool = False
-    upper_arm_flexion: float = 0.0
-    arm_abducted: bool = False
-    arm_rotated: bool = False
-    shoulder_raised: bool = False
-    arm_supported: bool = False
-    lower_arm_flexion: float = 0.0
-    wrist_flexion: float = 0.0
-    wrist_deviated_or_twisted: bool = False
-    load_kg: float = 0.0
-    shock: bool = False
-    coupling: int = Field(default=0, strict=True)
-    activity_static: bool = False
-    activity_repeated: bool = False
-    activity_rapid_unstable: bool = False
-    trunk_upright_tolerance: float = 0.0
+    neck_flexion: Number = 0.0
+    neck_twist: Number = 0.0
+    neck_side_bend: Number = 0.0
+    trunk_flexion: Number = 0.0
+    trunk_twist: Number = 0.0
+    trunk_side_bend: Number = 0.0
+    legs_bilateral: Flag = True
+    knee_flexion: Number = 0.0
+    sitting: Flag = False
+    upper_arm_flexion: Number = 0.0
+    arm_abducted: Flag = False
+    arm_rotated: Flag = False
+    shoulder_raised: Flag = False
+    arm_supported: Flag = False
+    lower_arm_flexion: Number = 0.0
+    wrist_flexion: Number = 0.0
+    wrist_deviated_or_twisted: Flag = False
+    load_kg: Kilograms = 0.0
+    shock: Flag = False
+    coupling: Whole = 0
+    activity_static: Flag = False
+    activity_repeated: Flag = False
+    activity_rapid_unstable: Flag = False
+    trunk_upright_tolerance: Number = 0.0
 
     @field_validator(*ANGLE_RANGES)
     @classmethod
@@ -154,13 +154,6 @@ class Posture(BaseModel):
         low, high = ANGLE_RANGES[str(info.field_name)]
         if not math.isfinite(value) or not low <= value <= high:
             raise ValueError(f"{value:g}° is outside the body's range [{low:g}, {high:g}]°")
-        return value
-
-    @field_validator("load_kg")
-    @classmethod
-    def _load(cls, value: float) -> float:
-        if not math.isfinite(value) or value < 0:
-            raise ValueError(f"{value:g} kg: a load must be a finite number of kg, 0 or more")
         return value
 
     @field_validator("coupling")

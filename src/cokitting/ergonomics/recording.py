@@ -40,6 +40,14 @@ from typing import Any, Final, Literal
 import numpy as np
 import numpy.typing as npt
 
+from cokitting.bounds import (
+    MAX_COORDINATE_METRES,
+    MAX_HEIGHT_CM,
+    MAX_STATURE_CM,
+    MAX_TIME_SECONDS,
+    MIN_STATURE_CM,
+)
+from cokitting.documents import DecodeError, decode_json
 from cokitting.ergonomics.angles import ANGLE_NAMES, JOINT_COUNT, SIDES, Joint, Side, Tracking
 
 FloatArray = npt.NDArray[np.float64]
@@ -104,13 +112,22 @@ class Recording:
                 raise RecordingError(f"frame {k}: a pick frame needs object_height_cm")
         if not np.all(np.isfinite(self.times_s)) or np.any(np.diff(self.times_s) < 0):
             raise RecordingError("time_s: times must be finite and never decrease")
-        if np.any(self.object_heights_cm < 0):
-            raise RecordingError("object_height_cm: a height below the floor")
+        if np.any(np.abs(self.times_s) > MAX_TIME_SECONDS):
+            raise RecordingError(f"time_s: a time beyond {MAX_TIME_SECONDS:g} s")
+        if np.any(self.object_heights_cm < 0) or np.any(self.object_heights_cm > MAX_HEIGHT_CM):
+            raise RecordingError(f"object_height_cm: a height outside [0, {MAX_HEIGHT_CM:g}] cm")
         tracked = self.states != Tracking.not_tracked
         if not np.all(np.isfinite(self.positions[tracked])):
             raise RecordingError("positions: a tracked joint without a finite position")
-        if self.subject_height_cm is not None and not 100 <= self.subject_height_cm <= 250:
-            raise RecordingError(f"subject_height_cm: {self.subject_height_cm:g} cm")
+        if np.any(np.abs(self.positions[tracked]) > MAX_COORDINATE_METRES):
+            raise RecordingError(f"positions: a joint beyond {MAX_COORDINATE_METRES:g} m")
+        if self.subject_height_cm is not None and not (
+            MIN_STATURE_CM <= self.subject_height_cm <= MAX_STATURE_CM
+        ):
+            raise RecordingError(
+                f"subject_height_cm: {self.subject_height_cm:g} cm is outside "
+                f"[{MIN_STATURE_CM:g}, {MAX_STATURE_CM:g}] cm"
+            )
         if self.arm is not None and self.arm not in SIDES:
             raise RecordingError(f"arm: {self.arm!r} is neither right nor left")
         if self.floor is not None and (len(self.floor) != 4 or not math.hypot(*self.floor[:3]) > 0):
@@ -141,10 +158,11 @@ def _state(value: Any, where: str) -> int:
     )
 
 
-def _number(value: Any, where: str, *, optional: bool = False) -> float:
+def _number(value: Any, where: str, *, optional: bool = False, text: bool = True) -> float:
+    """A finite number; from text only when ``text`` (a CSV cell), never in JSON."""
     if optional and (value is None or value == ""):
         return math.nan
-    if isinstance(value, bool):
+    if isinstance(value, bool) or (isinstance(value, str) and not text):
         raise RecordingError(f"{where}: {value!r} is not a number")
     try:
         number = float(value)
@@ -155,15 +173,15 @@ def _number(value: Any, where: str, *, optional: bool = False) -> float:
     return number
 
 
-def _numbers(value: Any, count: int, where: str) -> tuple[float, ...]:
-    parts = value.split(",") if isinstance(value, str) else value
+def _numbers(value: Any, count: int, where: str, text: bool) -> tuple[float, ...]:
+    parts = value.split(",") if isinstance(value, str) and text else value
     if not isinstance(parts, list | tuple) or len(parts) != count:
         raise RecordingError(f"{where}: needs {count} numbers")
-    return tuple(_number(v, where) for v in parts)
+    return tuple(_number(v, where, text=text) for v in parts)
 
 
-def _meta(values: dict[str, Any], where: str) -> dict[str, Any]:
-    """The recording's fields from its header lines (CSV) or top-level keys (JSON)."""
+def _meta(values: dict[str, Any], where: str, *, text: bool) -> dict[str, Any]:
+    """The recording's fields from its header lines (CSV, ``text``) or top-level keys (JSON)."""
     unknown = sorted(set(values) - set(META_KEYS))
     if unknown:
         raise RecordingError(f"{where}unknown field(s) {', '.join(unknown)}")
@@ -177,16 +195,18 @@ def _meta(values: dict[str, Any], where: str) -> dict[str, Any]:
         raise RecordingError(f"{where}arm: {arm!r} is neither right nor left")
     if not isinstance(source, str):
         raise RecordingError(f"{where}source: {source!r} is not a text")
-    if isinstance(excluded, str):
+    if isinstance(excluded, str) and text:
         excluded = [name.strip() for name in excluded.split(",") if name.strip()]
     if not isinstance(excluded, list | tuple) or not all(isinstance(n, str) for n in excluded):
         raise RecordingError(f"{where}excluded_angles: a list of angle names is required")
-    a, b, c, d = _numbers(floor, 4, f"{where}floor") if floor is not None else (0, 0, 0, 0)
+    a, b, c, d = _numbers(floor, 4, f"{where}floor", text) if floor is not None else (0, 0, 0, 0)
     if up is not None and up != RELAXED:
-        x, y, z = _numbers(up, 3, f"{where}up (x, y, z or relaxed)")
+        x, y, z = _numbers(up, 3, f"{where}up (x, y, z or relaxed)", text)
         up = (x, y, z)
     return {
-        "subject_height_cm": None if height is None else _number(height, f"{where}height"),
+        "subject_height_cm": (
+            None if height is None else _number(height, f"{where}subject_height_cm", text=text)
+        ),
         "arm": arm,
         "floor": (a, b, c, d) if floor is not None else None,
         "up": up,
@@ -217,7 +237,7 @@ def read_csv(text: str, source: str = "recording") -> Recording:
                 raise RecordingError(f"{source} line {k + 1}: expected '# key: value'")
             meta[key.strip()] = value.strip()
         k += 1
-    fields = _meta(meta, f"{source}: ")
+    fields = _meta(meta, f"{source}: ", text=True)
     rows = list(csv.reader(lines[k:]))
     if not rows:
         raise RecordingError(f"{source}: no header row")
@@ -267,9 +287,9 @@ def _built(source: str, *args: Any) -> Recording:
 
 def read_json(text: str, source: str = "recording") -> Recording:
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise RecordingError(f"{source}: not valid JSON: {exc}") from None
+        data = decode_json(text)
+    except DecodeError as exc:
+        raise RecordingError(f"{source}: {exc}") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise RecordingError(f"{source}: format: not a {FORMAT} file")
     if data.get("version") != VERSION:
@@ -278,7 +298,7 @@ def read_json(text: str, source: str = "recording") -> Recording:
     if not isinstance(frames, list):
         raise RecordingError(f"{source}: frames: a list of frames is required")
     meta = {k: v for k, v in data.items() if k not in ("format", "version", "frames")}
-    fields = _meta(meta, f"{source}: ")
+    fields = _meta(meta, f"{source}: ", text=False)
     n = len(frames)
     times = np.empty(n)
     positions = np.empty((n, JOINT_COUNT, 3))
@@ -292,11 +312,11 @@ def read_json(text: str, source: str = "recording") -> Recording:
         unknown = sorted(set(frame) - {"time_s", "phase", "object_height_cm", "joints"})
         if unknown:
             raise RecordingError(f"{where}: unknown field(s) {', '.join(unknown)}")
-        times[f] = _number(frame.get("time_s"), f"{where}.time_s")
-        phase = frame.get("phase") or ""
-        phases.append(phase if isinstance(phase, str) else repr(phase))
+        times[f] = _number(frame.get("time_s"), f"{where}.time_s", text=False)
+        phase = frame.get("phase", "")
+        phases.append("" if phase is None else phase if isinstance(phase, str) else repr(phase))
         heights[f] = _number(
-            frame.get("object_height_cm"), f"{where}.object_height_cm", optional=True
+            frame.get("object_height_cm"), f"{where}.object_height_cm", optional=True, text=False
         )
         joints = frame.get("joints")
         if not isinstance(joints, list) or len(joints) != JOINT_COUNT:
@@ -307,7 +327,9 @@ def read_json(text: str, source: str = "recording") -> Recording:
                 raise RecordingError(f"{at}: expected [x, y, z, state]")
             states[f, j] = _state(joint[3], at)
             for axis in range(3):
-                positions[f, j, axis] = _number(joint[axis], at, optional=states[f, j] == 0)
+                positions[f, j, axis] = _number(
+                    joint[axis], at, optional=states[f, j] == 0, text=False
+                )
     return _built(source, times, positions, states, tuple(phases), heights, fields)
 
 

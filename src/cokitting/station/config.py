@@ -7,13 +7,30 @@ worker for it), the kit orders, the executor's settings and the simulated agents
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
-from typing import Any, Literal, Self
+from typing import Annotated, Any, Literal, Self
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from cokitting.bounds import (
+    MAX_HEIGHT_CM,
+    MAX_KIT_OBJECTS,
+    MAX_KITS,
+    MAX_RACK_METRES,
+    MAX_RACK_OBJECTS,
+    MAX_STATURE_CM,
+    MIN_STATURE_CM,
+    Flag,
+    Fraction,
+    Kilograms,
+    Number,
+    PickSeconds,
+    Strain,
+    TimeLimit,
+    WaitSeconds,
+    Whole,
+)
 from cokitting.ergonomics import ergonomic_function
 from cokitting.execution import (
     Distribution,
@@ -46,19 +63,13 @@ class StationError(ValueError):
         super().__init__(where + "; ".join(self.problems))
 
 
-def _finite(value: float) -> float:
-    if not math.isfinite(value):
-        raise ValueError("must be a finite number")
-    return value
-
-
 class Duration(BaseModel):
     """How actual durations spread around the nominal ones."""
 
     model_config = _FROZEN
 
     distribution: Distribution = Distribution.LOGNORMAL
-    cv: float = Field(default=0.0, ge=0, le=3)
+    cv: Number = Field(default=0.0, ge=0, le=3)
 
     def model(self) -> DurationModel:
         return DurationModel(self.distribution, self.cv)
@@ -70,20 +81,15 @@ class RackObject(BaseModel):
     model_config = _FROZEN
 
     id: ObjectId
-    x: float = Field(ge=0)
-    height: float = Field(gt=0, le=300)
-    weight: float = Field(ge=0)
+    x: Number = Field(ge=0, le=MAX_RACK_METRES)
+    height: Number = Field(gt=0, le=MAX_HEIGHT_CM)
+    weight: Kilograms
     size: str = ""
-    human_duration: float = Field(gt=0)
-    robot_duration: float | None = Field(default=None, gt=0)
-    robot_can_pick: bool = True
-    strain: float | None = Field(default=None, ge=0)  # a measured score; else the function's
+    human_duration: PickSeconds
+    robot_duration: PickSeconds | None = None
+    robot_can_pick: Flag = True
+    strain: Strain | None = None  # a measured score; else the function's
     note: str = ""
-
-    @field_validator("x", "height", "weight", "human_duration", "robot_duration", "strain")
-    @classmethod
-    def _is_finite(cls, value: float | None) -> float | None:
-        return None if value is None else _finite(value)
 
     @model_validator(mode="after")
     def _robot_duration_when_pickable(self) -> Self:
@@ -95,7 +101,9 @@ class RackObject(BaseModel):
 class Rack(BaseModel):
     model_config = _FROZEN
 
-    length: float = Field(gt=0)  # metres, from the box end (x = 0) to the robot's end
+    length: Number = Field(
+        gt=0, le=MAX_RACK_METRES
+    )  # metres, from the box end (x = 0) to the robot's end
 
 
 class Worker(BaseModel):
@@ -104,7 +112,7 @@ class Worker(BaseModel):
     model_config = _FROZEN
 
     id: str = Field(default="worker", min_length=1, max_length=64, pattern=r"^\S(.*\S)?$")
-    height: float = Field(ge=100, le=250)  # cm
+    height: Number = Field(ge=MIN_STATURE_CM, le=MAX_STATURE_CM)  # cm
     hand: Literal["left", "right"] = "right"
     ergonomic_model: str = "thesis"  # a name of cokitting.ergonomics, or a function file
     durations: PlanDurations = PlanDurations.NOMINAL  # what the plans assume of the picks
@@ -115,9 +123,9 @@ class RandomKits(BaseModel):
 
     model_config = _FROZEN
 
-    count: int = Field(default=20, ge=1)
-    min_objects: int = Field(default=6, ge=1)
-    max_objects: int = Field(default=9, ge=1)
+    count: Whole = Field(default=20, ge=1, le=MAX_KITS)
+    min_objects: Whole = Field(default=6, ge=1, le=MAX_KIT_OBJECTS)
+    max_objects: Whole = Field(default=9, ge=1, le=MAX_KIT_OBJECTS)
 
     @model_validator(mode="after")
     def _ordered(self) -> Self:
@@ -131,7 +139,9 @@ class Kits(BaseModel):
 
     model_config = _FROZEN
 
-    orders: tuple[tuple[str, ...], ...] | None = None
+    orders: tuple[Annotated[tuple[str, ...], Field(max_length=MAX_KIT_OBJECTS)], ...] | None = (
+        Field(default=None, max_length=MAX_KITS)
+    )
     random: RandomKits | None = None
 
     @field_validator("orders", mode="before")
@@ -165,7 +175,7 @@ class SimulationConfig(BaseModel):
     robot: RobotProfile = RobotProfile(profile="nominal")
     human_remaining: HumanRemaining = HumanRemaining.ZERO
     solver: Literal["cpsat", "milp"] = "cpsat"
-    time_limit: float = Field(default=10.0, gt=0)
+    time_limit: TimeLimit = 10.0
 
 
 class Station(BaseModel):
@@ -176,10 +186,10 @@ class Station(BaseModel):
     name: str = Field(min_length=1)
     description: str = ""
     rack: Rack
-    objects: tuple[RackObject, ...] = Field(min_length=1)
+    objects: tuple[RackObject, ...] = Field(min_length=1, max_length=MAX_RACK_OBJECTS)
     worker: Worker
-    box_change_time: float = Field(ge=0)
-    alpha: float = Field(ge=0, le=1)
+    box_change_time: WaitSeconds
+    alpha: Fraction
     kits: Kits
     simulation: SimulationConfig = SimulationConfig()
 

@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
+from cokitting.documents import DecodeError, read_text_file
 from cokitting.model import validation_problems
 from cokitting.station.config import Station, StationError
 
@@ -53,6 +54,8 @@ def parse_station(text: str, source: str | None = None) -> Station:
         raise StationError([f"{where}not valid YAML: {exc.problem}"], source) from None
     except yaml.YAMLError as exc:
         raise StationError([f"not valid YAML: {exc}"], source) from None
+    except RecursionError:
+        raise StationError(["not valid YAML: nested too deeply"], source) from None
     if not isinstance(data, dict):
         raise StationError(["a station file must be a mapping of fields"], source)
     try:
@@ -77,9 +80,9 @@ def load_station(path: Path | str | None = None) -> Station:
         return default_station()
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise StationError([exc.strerror or str(exc)], str(path)) from None
+        text = read_text_file(path)
+    except DecodeError as exc:
+        raise StationError([str(exc)], str(path)) from None
     return parse_station(text, str(path))
 
 

@@ -54,6 +54,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from cokitting.bounds import MAX_PICK_SECONDS, Number
 from cokitting.execution import Distribution, DurationModel
 
 _FROZEN = ConfigDict(frozen=True, extra="forbid")
@@ -67,8 +68,8 @@ class Warmup(BaseModel):
 
     model_config = _FROZEN
 
-    first_kit: float = Field(default=0.0, ge=0, le=5)  # 0.15: the first kit takes 15 % longer
-    learning_rate: float = Field(default=0.8, gt=0, lt=1)  # the extra at kit 2k / at kit k
+    first_kit: Number = Field(default=0.0, ge=0, le=5)  # 0.15: the first kit takes 15 % longer
+    learning_rate: Number = Field(default=0.8, gt=0, lt=1)  # the extra at kit 2k / at kit k
 
     def factor(self, kit_number: int) -> float:
         """The warm-up factor of the ``kit_number``-th kit (from 1)."""
@@ -82,8 +83,8 @@ class Fatigue(BaseModel):
 
     model_config = _FROZEN
 
-    per_hour: float = Field(default=0.0, ge=0, le=5)
-    per_1000_strain: float = Field(default=0.0, ge=0, le=5)
+    per_hour: Number = Field(default=0.0, ge=0, le=5)
+    per_1000_strain: Number = Field(default=0.0, ge=0, le=5)
 
     def factor(self, hours: float, strain: float) -> float:
         return 1.0 + self.per_hour * hours + self.per_1000_strain * strain / 1000
@@ -94,9 +95,9 @@ class Delays(BaseModel):
 
     model_config = _FROZEN
 
-    probability: float = Field(default=0.0, ge=0, le=1)
-    mean: float = Field(default=10.0, gt=0, le=3600)  # s
-    cv: float = Field(default=0.5, ge=0, le=3)
+    probability: Number = Field(default=0.0, ge=0, le=1)
+    mean: Number = Field(default=10.0, gt=0, le=MAX_PICK_SECONDS)  # s
+    cv: Number = Field(default=0.5, ge=0, le=3)
 
     @property
     def expected(self) -> float:
@@ -136,10 +137,10 @@ class HumanProfile(BaseModel):
 
     profile: HumanProfileName = "nominal"
     distribution: Distribution = Distribution.LOGNORMAL
-    cv: float = Field(default=0.25, ge=0, le=3)  # per-pick noise
-    bias_cv: float = Field(default=0.0, ge=0, le=3)  # per-object systematic factor
-    duration_factor: float = Field(default=1.0, gt=0, le=10)  # 1.1: 10 % slower than D^h
-    strain_slowdown: float = Field(default=0.0, ge=0, le=1)  # per REBA point of the pick
+    cv: Number = Field(default=0.25, ge=0, le=3)  # per-pick noise
+    bias_cv: Number = Field(default=0.0, ge=0, le=3)  # per-object systematic factor
+    duration_factor: Number = Field(default=1.0, gt=0, le=10)  # 1.1: 10 % slower than D^h
+    strain_slowdown: Number = Field(default=0.0, ge=0, le=1)  # per REBA point of the pick
     warmup: Warmup = Warmup()
     fatigue: Fatigue = Fatigue()
     delays: Delays = Delays()
@@ -166,9 +167,9 @@ class RobotProfile(BaseModel):
 
     profile: RobotProfileName = "nominal"
     distribution: Distribution = Distribution.FIXED
-    cv: float = Field(default=0.0, ge=0, le=3)
-    bias_cv: float = Field(default=0.0, ge=0, le=3)
-    duration_factor: float = Field(default=1.0, gt=0, le=10)
+    cv: Number = Field(default=0.0, ge=0, le=3)
+    bias_cv: Number = Field(default=0.0, ge=0, le=3)
+    duration_factor: Number = Field(default=1.0, gt=0, le=10)
 
     @model_validator(mode="before")
     @classmethod

@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Final
 
+from cokitting.documents import DecodeError, read_text_file
 from cokitting.ergonomics.angles import Side
 from cokitting.ergonomics.recording import Recording, RecordingError, read_recording
 
@@ -52,9 +53,9 @@ def read_skeleton(path: Path, fmt: str | None = None, options: Options | None = 
     kind = format_of(path, fmt)
     if kind in ("csv", "json"):
         try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise RecordingError(f"{path}: {exc.strerror or exc}") from None
+            text = read_text_file(path)
+        except DecodeError as exc:
+            raise RecordingError(f"{path}: {exc}") from None
         recording = read_recording(text, str(path))
     elif kind == "bvh":
         from cokitting.ergonomics.sources.bvh import read_bvh  # noqa: PLC0415
