@@ -228,13 +228,19 @@ def _describe_location(loc: tuple[int | str, ...], data: Any) -> str:
             parts.append(label)
             node = item
         else:
-            parts.append(("." if parts else "") + key)
+            name = key if key.isidentifier() else repr(key)  # a key of newlines stays one line
+            parts.append(("." if parts else "") + name)
             node = node.get(key) if isinstance(node, Mapping) else None
     return "".join(parts)
 
 
 def validation_problems(error: ValidationError, data: Any) -> list[str]:
     """Readable lines, one per problem, naming the field and, where there is one, the object."""
+    return [problem for _, problem in located_problems(error, data)]
+
+
+def located_problems(error: ValidationError, data: Any) -> list[tuple[tuple[int | str, ...], str]]:
+    """`validation_problems`, each with the location in ``data`` it is about."""
     problems = []
     errors = error.errors()
     for item in errors:
@@ -245,7 +251,7 @@ def validation_problems(error: ValidationError, data: Any) -> list[str]:
         if item["type"] == "extra_forbidden":
             message = "unknown field"
         where = _describe_location(loc, data)
-        problems.append(f"{where}: {message}" if where else message)
+        problems.append((loc, f"{where}: {message}" if where else message))
     return problems
 
 

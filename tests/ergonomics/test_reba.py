@@ -21,6 +21,7 @@ from cokitting.ergonomics.reba import (
     score_many,
     table_c,
 )
+from hostile_input import json_values, mutated, refused_or_accepted
 
 # The published tables, as the thesis prints them (Appendix A), Table B with erratum E6.
 # Table A: one row per trunk score; columns neck 1 legs 1-4, neck 2 legs 1-4, neck 3 legs 1-4.
@@ -404,3 +405,29 @@ def test_vectorised_scores_equal_one_by_one(batch: list[Posture]) -> None:
         assert many.result(row) == one
         assert 1 <= one.reba <= 15
         assert one.reba == one.table_c + one.activity
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.one_of(mutated(dict(POSTURE_FIELDS)), json_values))
+def test_a_hostile_posture_is_refused_by_name_or_scored(data: Any) -> None:
+    posture = refused_or_accepted(lambda: parse_posture(data), PostureError)
+    if posture is not None:
+        assert 1 <= score(posture).reba <= 15
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("neck_twist", True),
+        ("trunk_flexion", True),
+        ("load_kg", "5"),
+        ("sitting", "yes"),
+        ("shock", 1),
+        ("coupling", 1.0),
+        ("load_kg", 1e308),
+        ("neck_flexion", float("nan")),
+    ],
+)
+def test_a_posture_field_of_a_wrong_type_is_refused_by_name(field: str, value: Any) -> None:
+    with pytest.raises(PostureError, match=f"^{field}: "):
+        parse_posture({field: value})

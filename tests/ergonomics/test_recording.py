@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import re
+import tempfile
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from cokitting.ergonomics.angles import Tracking
 from cokitting.ergonomics.reach import pick_recording
@@ -15,6 +22,15 @@ from cokitting.ergonomics.recording import (
     read_recording,
     write_csv,
     write_json,
+)
+from cokitting.ergonomics.sources import read_skeleton
+from hostile_input import (
+    HOSTILE_SCALARS,
+    hostile_texts,
+    json_text,
+    json_values,
+    mutated,
+    refused_or_accepted,
 )
 
 
@@ -110,3 +126,67 @@ def test_a_tracked_joint_needs_a_position(recording: Recording) -> None:
     text = _cell(write_csv(recording), 6, "WristLeft_x", "")
     with pytest.raises(RecordingError, match="WristLeft_x"):
         read_recording(text)
+
+
+SMALL = pick_recording(172, [90], side="right", frames_per_pick=1)
+SMALL_JSON: dict[str, Any] = json.loads(write_json(SMALL))
+SMALL_CSV_ROWS = [line.split(",") for line in write_csv(SMALL).splitlines()]
+FUZZ = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _usable(recording: Recording) -> None:
+    tracked = recording.states != Tracking.not_tracked
+    assert np.all(np.isfinite(recording.positions[tracked]))
+    assert read_recording(write_csv(recording)).phases == recording.phases
+
+
+@FUZZ
+@given(mutated(SMALL_JSON))
+def test_a_mutated_json_recording_is_refused_by_name_or_usable(data: Any) -> None:
+    recording = refused_or_accepted(lambda: read_recording(json_text(data)), RecordingError)
+    if recording is not None:
+        _usable(recording)
+
+
+@FUZZ
+@given(
+    st.lists(
+        st.tuples(st.integers(min_value=0, max_value=1000), HOSTILE_SCALARS.map(str)),
+        min_size=1,
+        max_size=4,
+    )
+)
+def test_a_mutated_csv_recording_is_refused_by_name_or_usable(
+    changes: list[tuple[int, str]],
+) -> None:
+    rows = [list(row) for row in SMALL_CSV_ROWS]
+    cells = [(r, c) for r, row in enumerate(rows) for c in range(len(row))]
+    for position, value in changes:
+        r, c = cells[position % len(cells)]
+        rows[r][c] = value
+    text = "\n".join(",".join(row) for row in rows)
+    recording = refused_or_accepted(lambda: read_recording(text), RecordingError)
+    if recording is not None:
+        _usable(recording)
+
+
+@FUZZ
+@given(st.one_of(json_values.map(json_text), hostile_texts))
+def test_any_text_as_a_recording_is_refused_by_name_or_usable(data: str | bytes) -> None:
+    with tempfile.TemporaryDirectory() as directory:
+        path = Path(directory) / "recording.json"
+        path.write_bytes(data if isinstance(data, bytes) else data.encode("utf-8", "surrogatepass"))
+        recording = refused_or_accepted(lambda: read_skeleton(path), RecordingError)
+    if recording is not None:
+        _usable(recording)
+
+
+def test_a_number_written_as_text_in_json_is_refused_by_name() -> None:
+    data = copy.deepcopy(SMALL_JSON)
+    data["frames"][0]["time_s"] = "0.15"
+    with pytest.raises(RecordingError, match=re.escape("frames[0].time_s: '0.15' is not a number")):
+        read_recording(json.dumps(data))
+    data = copy.deepcopy(SMALL_JSON)
+    data["frames"][0]["joints"][0][0] = 1e308
+    with pytest.raises(RecordingError, match="positions: a joint beyond"):
+        read_recording(json.dumps(data))

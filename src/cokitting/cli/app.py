@@ -246,7 +246,9 @@ def station_of(path: Path | None) -> Station:
 def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
     """The run store at ``url`` (default $COKIT_DB, else SQLite), to read (it must exist) or
     to write (it is created if missing); one it cannot open fails the command."""
-    from cokitting.store import OpenMode, RunStore, StoreError
+    from sqlalchemy.exc import SQLAlchemyError
+
+    from cokitting.store import OpenMode, RunStore, StoreError, database_error
 
     try:
         store = RunStore(url, mode=OpenMode.WRITE if write else OpenMode.READ)
@@ -254,6 +256,11 @@ def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
         fail(str(exc))
     try:
         yield store
+    except SQLAlchemyError as exc:
+        fail(
+            f"{store.url}: the run store cannot be used (read-only, or not shaped as a run "
+            f"store): {database_error(exc)}"
+        )
     finally:
         store.close()
 

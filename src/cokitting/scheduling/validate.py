@@ -39,11 +39,17 @@ class Check:
             {
                 "valid": self.ok,
                 "violations": list(self.violations),
-                "makespan": self.makespan,
-                "strain": self.strain,
-                "objective": self.objective,
-            }
+                "makespan": _finite_or_none(self.makespan),
+                "strain": _finite_or_none(self.strain),
+                "objective": _finite_or_none(self.objective),
+            },
+            allow_nan=False,
         )
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    """A figure for standard JSON, which has no NaN or Infinity."""
+    return value if value is not None and math.isfinite(value) else None
 
 
 def _overlap(a: Pick, b: Pick) -> bool:

@@ -15,7 +15,7 @@ import yaml
 from pydantic import ValidationError
 
 from cokitting.documents import DecodeError, read_text_file
-from cokitting.model import validation_problems
+from cokitting.model import located_problems
 from cokitting.station.config import Station, StationError
 
 #: The bundled station modelled on the thesis's set-up (section 5.1.2).
@@ -53,7 +53,7 @@ def parse_station(text: str, source: str | None = None) -> Station:
         where = f"line {mark.line + 1}: " if mark is not None else ""
         raise StationError([f"{where}not valid YAML: {exc.problem}"], source) from None
     except yaml.YAMLError as exc:
-        raise StationError([f"not valid YAML: {exc}"], source) from None
+        raise StationError([f"not valid YAML: {' '.join(str(exc).split())}"], source) from None
     except RecursionError:
         raise StationError(["not valid YAML: nested too deeply"], source) from None
     if not isinstance(data, dict):
@@ -62,8 +62,7 @@ def parse_station(text: str, source: str | None = None) -> Station:
         station = Station.model_validate(data)
     except ValidationError as exc:
         problems = []
-        for item, problem in zip(exc.errors(), validation_problems(exc, data), strict=True):
-            loc = [k for k in item["loc"] if k not in ("function-after", "function-before")]
+        for loc, problem in located_problems(exc, data):
             line = _line_of(root, loc)
             problems.append(f"line {line}: {problem}" if line else problem)
         raise StationError(problems, source) from None

@@ -45,6 +45,7 @@ from cokitting.store.store import (
     RunWriter,
     StoredRun,
     WorkerPicks,
+    database_error,
     default_url,
 )
 
@@ -89,6 +90,7 @@ __all__ = [
     "StoreError",
     "StoredRun",
     "WorkerPicks",
+    "database_error",
     "default_url",
     "describe",
 ]
