@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import sqlite3
 import subprocess
 import sys
 from importlib.metadata import version
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import pytest
 import typer
@@ -135,3 +136,42 @@ def test_a_bad_choice_or_bound_exits_2_naming_the_option(args: list[str], named:
     assert result.exit_code == 2
     assert result.stdout == ""
     assert named in result.stderr
+
+
+def _one_error_line(result: Any) -> str:
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert lines[-1].startswith("error: "), result.stderr
+    assert [line for line in lines if "error" in line] == lines[-1:]
+    return lines[-1]
+
+
+def test_a_file_that_is_no_database_is_one_error_line(tmp_path: Path) -> None:
+    path = tmp_path / "runs.db"
+    path.write_text("garbage\n" * 200)
+    line = _one_error_line(runner.invoke(app, ["runs", "--db", f"sqlite:///{path}"]))
+    assert "file is not a database" in line
+
+
+def test_a_database_not_shaped_as_a_run_store_is_one_error_line(tmp_path: Path) -> None:
+    path = tmp_path / "runs.db"
+    with sqlite3.connect(path) as connection:
+        connection.execute("CREATE TABLE runs (x INTEGER)")
+    read = _one_error_line(runner.invoke(app, ["runs", "--db", f"sqlite:///{path}"]))
+    assert "not shaped as a run store" in read
+    write = _one_error_line(
+        runner.invoke(app, ["demo", "--kits", "1", "--db", f"sqlite:///{path}"])
+    )
+    assert "cannot open database" in write and "[SQL" not in write
+
+
+def test_a_read_only_store_is_one_error_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path / 'runs.db'}"
+    assert runner.invoke(app, ["demo", "--kits", "1", "--db", url]).exit_code == 0
+    read_only = f"sqlite:///file:{tmp_path / 'runs.db'}?mode=ro&uri=true"
+    line = _one_error_line(runner.invoke(app, ["demo", "--kits", "1", "--db", read_only]))
+    assert "readonly database" in line

@@ -92,6 +92,9 @@ def test_a_bad_instance_exits_2_with_nothing_on_stdout(kits: list[Path], tmp_pat
         ["schedule", "missing.json"],
         ["schedule", "-", "--solver", "cplex"],
         ["schedule", "-", "--time-limit", "0"],
+        ["schedule", "-", "--time-limit", "nan"],
+        ["schedule", "-", "--time-limit", "inf"],
+        ["schedule", "-", "--time-limit", "1e9"],
         ["schedule", "-", "--gantt", "x.pdf"],
     ],
 )
@@ -114,3 +117,60 @@ def test_validate_a_schedule_file(kits: list[Path], tmp_path: Path) -> None:
     bad = run("validate", str(kits[0]), str(path))
     assert bad.returncode == 1
     assert "invalid" in bad.stdout
+
+
+def _one_error_line(result: Ran) -> str:
+    assert result.returncode == 2, result
+    assert result.stdout == ""
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("content", "named"),
+    [
+        (b"\x89PNG\r\n\x1a\n\x00\x00", "not UTF-8 text (byte 0"),
+        ('{"objects": [{"id": "café"}]}'.encode("latin-1"), "not UTF-8 text (byte 24"),
+        (b"[" * 100_000, "not valid JSON: nested too deeply"),
+    ],
+)
+def test_a_file_that_is_not_json_text_is_one_error_line(
+    tmp_path: Path, content: bytes, named: str
+) -> None:
+    path = tmp_path / "kit.json"
+    path.write_bytes(content)
+    for command in (["schedule", str(path)], ["validate", str(path), str(path)]):
+        assert named in _one_error_line(run(*command))
+
+
+def test_a_pretty_printed_instance_with_one_bad_key_gets_one_error_about_it(
+    tmp_path: Path,
+) -> None:
+    text = json.dumps(json.loads(example_text("kit8.json")), indent=2)
+    path = tmp_path / "kit.json"
+    path.write_text(text.replace('"alpha"', "alpha", 1))
+    line = _one_error_line(run("schedule", str(path)))
+    assert "not valid JSON: Expecting property name enclosed in double quotes" in line
+
+
+def test_json_lines_are_still_read_line_by_line(tmp_path: Path) -> None:
+    kit = json.dumps(json.loads(example_text("kit8.json")))
+    path = tmp_path / "kits.jsonl"
+    path.write_text(f"{kit}\n{kit.replace('0.8', 'true', 1)}\n")
+    line = _one_error_line(run("schedule", str(path)))
+    assert line.startswith(f"error: {path} line 2: alpha: Input should be a valid number")
+
+
+def test_validate_refuses_a_schedule_with_nan_times_and_prints_standard_json(
+    kits: list[Path], tmp_path: Path
+) -> None:
+    schedule = json.loads(run("schedule", str(kits[0]), "--json").stdout)
+    for pick in schedule["picks"]:
+        pick["start"] = pick["end"] = float("nan")
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(schedule))
+    for extra in ([], ["--json"]):
+        line = _one_error_line(run("validate", str(kits[0]), str(path), *extra))
+        assert "picks[0].start: Input should be a finite number" in line

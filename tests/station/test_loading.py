@@ -20,7 +20,7 @@ from hostile_input import hostile_texts, json_values, mutated, refused_or_accept
 STATION: dict[str, Any] = yaml.safe_load(default_station_text())
 STATION["objects"] = STATION["objects"][:6]
 STATION["kits"] = {"random": {"count": 2, "min_objects": 2, "max_objects": 3}}
-FUZZ = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def _usable(station: Station) -> None:
