@@ -9,7 +9,10 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
+import subprocess
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 from hypothesis import strategies as st
@@ -104,3 +107,36 @@ def refused_or_accepted(parse: Callable[[], Any], error: type[Exception]) -> Any
         assert message and "\n" not in message, message
         assert "Traceback" not in message
         return None
+
+
+def stopped_by(signum: int, command: list[str], *, after: str, timeout: float = 120) -> Stopped:
+    """Run ``command`` in a process of its own and send it ``signum`` once a line of its
+    standard error contains ``after``; how it ended."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    process = subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env
+    )
+    assert process.stderr is not None
+    seen: list[str] = []
+    try:
+        for line in process.stderr:
+            seen.append(line)
+            if after in line:
+                process.send_signal(signum)
+                break
+        else:
+            raise AssertionError(f"{after!r} never came: {''.join(seen)}")
+        _, rest = process.communicate(timeout=timeout)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    return Stopped(process.returncode, "".join(seen) + rest)
+
+
+@dataclass(frozen=True)
+class Stopped:
+    """How a process stopped by a signal ended."""
+
+    returncode: int
+    stderr: str

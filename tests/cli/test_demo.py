@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import signal
+import sys
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from cokitting.cli import app
+from cokitting.store import RunStatus, RunStore
+from hostile_input import stopped_by
 
 
 @pytest.mark.slow
@@ -21,3 +25,17 @@ def test_demo_prints_each_kit_and_the_summary_and_writes_the_report(tmp_path: Pa
     assert "against the human alone" in result.stderr
     assert result.stdout == ""  # the demo shows its progress and summary on stderr
     assert (tmp_path / "demo" / "run-2.html").stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_demo_as_ctrl_c_does(tmp_path: Path) -> None:
+    db = f"sqlite:///{tmp_path / 'runs.db'}"
+    command = [sys.executable, "-m", "cokitting.cli", "demo", "--kits", "20", "--db", db,
+               "--out-dir", str(tmp_path / "demo")]  # fmt: skip
+    stopped = stopped_by(signal.SIGTERM, command, after="kit 1/20")
+    assert stopped.returncode == 143, stopped.stderr
+    assert "interrupted" in stopped.stderr and "Traceback" not in stopped.stderr
+    with RunStore(db) as store:
+        statuses = {r.mode: r.status for r in store.runs()}
+    assert statuses == {"human": RunStatus.FINISHED, "online": RunStatus.INTERRUPTED}
+    assert not (tmp_path / "demo").exists()

@@ -19,6 +19,7 @@ from typer.testing import CliRunner, Result
 from cokitting.cli import app
 from cokitting.station import default_station_text
 from cokitting.store import RunStatus, RunStore, StoreError
+from hostile_input import stopped_by
 
 runner = CliRunner()
 
@@ -255,3 +256,21 @@ def test_study_worker_prints_exactly_its_json_and_writes_its_report(
     unknown = cokit("study", "worker", "--profile", "expert", "--no-store")
     assert unknown.exit_code == 2
     assert "--profile: unknown expert" in unknown.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_mid_run_marks_the_run_interrupted_and_keeps_its_kits(
+    db: str, signum: int, status: int
+) -> None:
+    command = [sys.executable, "-m", "cokitting.cli", "simulate", "--kits", "20", "--db", db]
+    stopped = stopped_by(signum, command, after="kit 2/20")
+    assert stopped.returncode == status, stopped.stderr
+    assert "interrupted: the run keeps what it recorded" in stopped.stderr
+    assert "Traceback" not in stopped.stderr
+    with RunStore(db) as store:
+        runs = {r.mode: r for r in store.runs()}
+        online = store.load(runs["online"].id)
+    assert runs["human"].status == RunStatus.FINISHED
+    assert runs["online"].status == RunStatus.INTERRUPTED
+    assert len(online.kits) >= 2  # the kits it had made are still there

@@ -1,9 +1,10 @@
 """The `cokit` command: `app` lists every command and loads each one's module when it runs."""
 
-from cokitting.cli.app import app
+from cokitting.cli.app import app, stop_on_sigterm
 
 
 def main() -> None:
+    stop_on_sigterm()
     app()
 
 

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import importlib
 import math
+import signal
 import sys
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
@@ -100,8 +102,40 @@ def load_command(name: str) -> Command:
     return group.commands[name]
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the command is, so that it stops as Ctrl-C stops it: a run under
+    way is marked interrupted and keeps what it recorded."""
+
+    signal = signal.SIGTERM
+
+
+def stop_on_sigterm() -> None:
+    """From now on SIGTERM raises `Terminated` in the main thread."""
+
+    def terminate(signum: int, frame: FrameType | None) -> None:
+        raise Terminated
+
+    signal.signal(signal.SIGTERM, terminate)
+
+
+def interrupted_status(interrupt: KeyboardInterrupt) -> int:
+    """The exit status of a command stopped by ``interrupt``: 128 + its signal, 130 for
+    Ctrl-C, 143 for SIGTERM."""
+    return 128 + int(getattr(interrupt, "signal", signal.SIGINT))
+
+
 class LazyGroup(TyperGroup):
-    """The top-level group: it lists `COMMANDS` and loads a command when it is called."""
+    """The top-level group: it lists `COMMANDS` and loads a command when it is called; a
+    command stopped by Ctrl-C or SIGTERM exits with 130 or 143 (click would say 1)."""
+
+    def invoke(self, ctx: Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as interrupt:
+            from cokitting.cli.console import err
+
+            err.print("interrupted")
+            raise typer.Exit(interrupted_status(interrupt)) from None
 
     def list_commands(self, ctx: Context) -> list[str]:
         return list(COMMANDS)

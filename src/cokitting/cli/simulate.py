@@ -20,6 +20,7 @@ from cokitting.cli.app import (
     command_group,
     commands,
     fail,
+    interrupted_status,
     maybe_store,
     old_spellings,
     opened_store,
@@ -104,9 +105,9 @@ def simulate_command(
                 learned_from=learned,
                 worker_model=started_from,
             )
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as interrupt:
             err.print("interrupted: the run keeps what it recorded")
-            raise typer.Exit(130) from None
+            raise typer.Exit(interrupted_status(interrupt)) from None
         if report is not None and store is not None and recorded.run_id is not None:
             write_run_report(store, recorded.run_id, report)
     if as_json:
@@ -235,10 +236,10 @@ def study_alpha_command(
             study = alpha_study(
                 station, kits=kits, sizes=kit_sizes, seed=seed, workers=workers, progress=progress
             )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as interrupt:
         # the study plans first schedules and executes none: it has no run for the store
         err.print(f"interrupted: nothing written to {out_dir}")
-        raise typer.Exit(130) from None
+        raise typer.Exit(interrupted_status(interrupt)) from None
     except BrokenProcessPool:
         fail(f"a worker process died (killed, or out of memory): nothing written to {out_dir}", 1)
     seconds = time.perf_counter() - started
@@ -279,10 +280,10 @@ def _stops_as_a_study(url: str | None) -> Iterator[None]:
 
     try:
         yield
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as interrupt:
         kept = "" if url is None else f"; {url} keeps every run as far as it went"
         err.print(f"interrupted{kept}")
-        raise typer.Exit(130) from None
+        raise typer.Exit(interrupted_status(interrupt)) from None
     except BrokenProcessPool:
         kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
         fail(f"a worker process died (killed, or out of memory){kept}", status=1)
