@@ -228,7 +228,8 @@ def _describe_location(loc: tuple[int | str, ...], data: Any) -> str:
             parts.append(label)
             node = item
         else:
-            name = key if key.isidentifier() else repr(key)  # a key of newlines stays one line
+            printable = key and key.isprintable() and key.strip() == key
+            name = key if printable else repr(key)  # a key of newlines stays on one line
             parts.append(("." if parts else "") + name)
             node = node.get(key) if isinstance(node, Mapping) else None
     return "".join(parts)

@@ -164,7 +164,9 @@ def test_table_and_its_figure(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "named"),
     [
-        (("--worker-height", "300"), "worker_height_cm"),
+        (("--worker-height", "300"), "--worker-height"),
+        (("--worker-height", "nan"), "--worker-height"),
+        (("--worker-height", "170", "--weight", "inf"), "--weight"),
         (("--worker-height", "170", "--model", "nothing"), "--model"),
         (("--worker-height", "170", "--weight", "-3"), "--weight"),
         (("--worker-height", "170", "--plot", "x.gif"), "--plot"),

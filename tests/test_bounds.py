@@ -1,4 +1,4 @@
-"""Hostile instances and schedules: every one is refused by name or accepted and valid."""
+"""The bounds at the edge: hostile instances and schedules are refused by name or accepted and valid."""
 
 from __future__ import annotations
 
