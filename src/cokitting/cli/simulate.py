@@ -195,8 +195,8 @@ def _sizes(text: str) -> tuple[int, ...]:
         sizes = tuple(int(s) for s in text.split(",") if s.strip())
     except ValueError:
         fail(f"--sizes: {text!r} is not a comma-separated list of kit sizes")
-    if not sizes or min(sizes) < 1:
-        fail(f"--sizes: {text!r}: give kit sizes of at least 1")
+    if not sizes or min(sizes) < 1 or max(sizes) > MAX_KIT_OBJECTS:
+        fail(f"--sizes: {text!r}: give kit sizes from 1 to {MAX_KIT_OBJECTS}")
     return sizes
 
 

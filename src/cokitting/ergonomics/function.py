@@ -28,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from cokitting.bounds import Number, Whole
 from cokitting.documents import DecodeError, decode_json
 from cokitting.ergonomics.reba import load_score, table_c
 from cokitting.model import validation_problems
@@ -62,10 +63,10 @@ class MarkScores(BaseModel):
 
     model_config = _FROZEN
 
-    object_height_cm: float = Field(ge=0, le=300)
-    a: int = Field(ge=1, le=9, description="A': REBA Table A (neck, trunk, legs)")
-    b: int = Field(ge=1, le=12, description="B: REBA Table B plus coupling (picking arm)")
-    frames: int = Field(default=0, ge=0, description="frames the scores rest on")
+    object_height_cm: Number = Field(ge=0, le=300)
+    a: Whole = Field(ge=1, le=9, description="A': REBA Table A (neck, trunk, legs)")
+    b: Whole = Field(ge=1, le=12, description="B: REBA Table B plus coupling (picking arm)")
+    frames: Whole = Field(default=0, ge=0, description="frames the scores rest on")
 
 
 class SubjectScores(BaseModel):
@@ -73,7 +74,7 @@ class SubjectScores(BaseModel):
 
     model_config = _FROZEN
 
-    worker_height_cm: float = Field(ge=100, le=250)
+    worker_height_cm: Number = Field(ge=100, le=250)
     arm: Literal["right", "left"] | None = None
     marks: tuple[MarkScores, ...] = Field(min_length=1)
 
@@ -100,7 +101,7 @@ class FunctionFile(BaseModel):
     version: Literal[1] = VERSION
     name: str = Field(min_length=1)
     description: str = ""
-    worker_range_cm: tuple[float, float] | None = Field(
+    worker_range_cm: tuple[Number, Number] | None = Field(
         default=None,
         description="the worker heights it answers for; by default its subjects' heights "
         f"widened by {WORKER_MARGIN_CM:g} cm",
@@ -165,7 +166,7 @@ def check_request(worker_height_cm: float, object_height_cm: float, load_kg: flo
 
 @dataclass(frozen=True)
 class _Subject:
-    height: float
+    height: Number
     relative_marks: npt.NDArray[np.float64]
     a: npt.NDArray[np.float64]
     b: npt.NDArray[np.float64]

@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from cokitting.bounds import Flag, Number, Whole
 from cokitting.learning.durations import LearnedDurations, Prior
 from cokitting.model import validation_problems
 
@@ -37,13 +38,13 @@ class ObjectDocument(BaseModel):
 
     model_config = _FROZEN
 
-    picks: int = Field(ge=0)
-    excluded: int = Field(default=0, ge=0)
-    mean_log_ratio: float = 0.0
+    picks: Whole = Field(ge=0)
+    excluded: Whole = Field(default=0, ge=0)
+    mean_log_ratio: Number = 0.0
     mean_hours: float = 0.0
-    log_ratio_sum_squares: float = Field(default=0.0, ge=0)
-    hours_sum_squares: float = Field(default=0.0, ge=0)
-    cross_sum: float = 0.0
+    log_ratio_sum_squares: Number = Field(default=0.0, ge=0)
+    hours_sum_squares: Number = Field(default=0.0, ge=0)
+    cross_sum: Number = 0.0
 
     _checked = field_validator(
         "mean_log_ratio",
@@ -57,13 +58,13 @@ class ObjectDocument(BaseModel):
 class PriorDocument(BaseModel):
     model_config = _FROZEN
 
-    noise_cv: float = Field(gt=0)
-    bias_cv: float = Field(gt=0)
-    speed_cv: float = Field(gt=0)
-    noise_weight: float = Field(gt=0)
-    drift: bool
-    drift_sd: float = Field(gt=0)
-    outlier_ratio: float = Field(gt=1)
+    noise_cv: Number = Field(gt=0)
+    bias_cv: Number = Field(gt=0)
+    speed_cv: Number = Field(gt=0)
+    noise_weight: Number = Field(gt=0)
+    drift: Flag
+    drift_sd: Number = Field(gt=0)
+    outlier_ratio: Number = Field(gt=1)
 
     _checked = field_validator(
         "noise_cv", "bias_cv", "speed_cv", "noise_weight", "drift_sd", "outlier_ratio"
@@ -75,10 +76,10 @@ class ReferenceDocument(BaseModel):
 
     model_config = _FROZEN
 
-    speed: float = Field(gt=0)
-    drift: float
+    speed: Number = Field(gt=0)
+    drift: Number
     ratios: dict[str, float]
-    next_checkpoint: int = Field(ge=1)
+    next_checkpoint: Whole = Field(ge=1)
 
     _checked = field_validator("speed", "drift")(_finite)
 
