@@ -215,3 +215,22 @@ def test_any_command_stopped_by_a_signal_exits_128_plus_it(
     result = runner.invoke(app, ["schedule", str(kit)])
     assert result.exit_code == status
     assert result.stderr.strip() == "interrupted"
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["robot-sim", "--speed", "nan"],
+        ["robot-sim", "--speed", "inf"],
+        ["robot-sim", "--speed", "1e6"],
+        ["schedule", "-", "--time-limit", "nan"],
+        ["demo", "--kits", "1000000"],
+        ["reba", "-", "--json"],
+    ],
+)
+def test_numeric_options_out_of_their_bounds_are_refused_by_name(args: list[str]) -> None:
+    result = runner.invoke(app, args, input='{"neck_twist": true}')
+    assert result.exit_code == 2
+    assert "Traceback" not in result.stderr
+    named = next((a for a in args if a.startswith("--") and a != "--json"), "neck_twist")
+    assert named in result.stderr
