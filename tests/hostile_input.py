@@ -11,8 +11,11 @@ import json
 import math
 import os
 import subprocess
+import tempfile
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from hypothesis import strategies as st
@@ -107,6 +110,15 @@ def refused_or_accepted(parse: Callable[[], Any], error: type[Exception]) -> Any
         assert message and "\n" not in message, message
         assert "Traceback" not in message
         return None
+
+
+@contextmanager
+def written(data: str | bytes, name: str) -> Iterator[Path]:
+    """A file ``name`` of ``data`` (text as UTF-8, lone surrogates and all), for the block."""
+    with tempfile.TemporaryDirectory() as directory:
+        path = Path(directory) / name
+        path.write_bytes(data if isinstance(data, bytes) else data.encode("utf-8", "surrogatepass"))
+        yield path
 
 
 def stopped_by(signum: int, command: list[str], *, after: str, timeout: float = 120) -> Stopped:

@@ -1,9 +1,10 @@
-"""The bounds at the edge: hostile instances and schedules are refused by name or accepted and valid."""
+"""The bounds at the edge: a hostile instance or schedule is refused by name, or valid."""
 
 from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable
 from typing import Any
 
 import pytest
@@ -50,15 +51,6 @@ def test_a_mutated_instance_is_refused_by_name_or_valid(data: Any) -> None:
 
 
 @FUZZ
-@given(st.one_of(json_values, hostile_texts))
-def test_any_value_or_text_as_an_instance_is_refused_by_name_or_valid(data: Any) -> None:
-    text = data if isinstance(data, str | bytes) else json_text(data)
-    instance = refused_or_accepted(lambda: parse_instance(text), InstanceError)
-    if instance is not None:
-        _accepted_instance(instance)
-
-
-@FUZZ
 @given(mutated(SCHEDULE))
 def test_a_mutated_schedule_is_refused_by_name_or_checked_into_standard_json(data: Any) -> None:
     schedule = refused_or_accepted(lambda: parse_schedule(json_text(data)), ScheduleError)
@@ -67,14 +59,18 @@ def test_a_mutated_schedule_is_refused_by_name_or_checked_into_standard_json(dat
         strict_json(check(example_instance("kit8.json"), schedule).to_json())
 
 
+@pytest.mark.parametrize(
+    ("parse", "error"), [(parse_instance, InstanceError), (parse_schedule, ScheduleError)]
+)
 @FUZZ
-@given(st.one_of(json_values, hostile_texts))
-def test_any_value_or_text_as_a_schedule_is_refused_by_name_or_valid(data: Any) -> None:
+@given(data=st.one_of(json_values, hostile_texts))
+def test_any_value_or_text_is_refused_by_name_or_valid(
+    parse: Callable[[Any], Instance | Schedule], error: type[Exception], data: Any
+) -> None:
     text = data if isinstance(data, str | bytes) else json_text(data)
-    schedule = refused_or_accepted(lambda: parse_schedule(text), ScheduleError)
-    if schedule is not None:
-        assert isinstance(schedule, Schedule)
-        strict_json(schedule.to_json())
+    parsed = refused_or_accepted(lambda: parse(text), error)
+    if parsed is not None:
+        assert parse(strict_json(parsed.to_json())) == parsed
 
 
 def _with_first_object(**changes: Any) -> dict[str, Any]:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import copy
 import json
 import re
-import tempfile
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,6 +29,7 @@ from hostile_input import (
     json_values,
     mutated,
     refused_or_accepted,
+    written,
 )
 
 
@@ -173,9 +172,7 @@ def test_a_mutated_csv_recording_is_refused_by_name_or_usable(
 @FUZZ
 @given(st.one_of(json_values.map(json_text), hostile_texts))
 def test_any_text_as_a_recording_is_refused_by_name_or_usable(data: str | bytes) -> None:
-    with tempfile.TemporaryDirectory() as directory:
-        path = Path(directory) / "recording.json"
-        path.write_bytes(data if isinstance(data, bytes) else data.encode("utf-8", "surrogatepass"))
+    with written(data, "recording.json") as path:
         recording = refused_or_accepted(lambda: read_skeleton(path), RecordingError)
     if recording is not None:
         _usable(recording)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
 from typing import Any
 
 import pytest
@@ -14,7 +12,7 @@ from hypothesis import strategies as st
 from cokitting.model import KitObject
 from cokitting.station import Station, StationError, load_station, parse_station
 from cokitting.station.loading import default_station_text
-from hostile_input import hostile_texts, json_values, mutated, refused_or_accepted
+from hostile_input import hostile_texts, json_values, mutated, refused_or_accepted, written
 
 #: The default station with a few objects (every field kind is there), kits of 2 to 3.
 STATION: dict[str, Any] = yaml.safe_load(default_station_text())
@@ -41,9 +39,7 @@ def test_a_mutated_station_is_refused_by_name_or_usable(data: Any) -> None:
 @FUZZ
 @given(st.one_of(json_values.map(yaml.safe_dump), hostile_texts))
 def test_any_file_as_a_station_is_refused_by_name_or_usable(data: str | bytes) -> None:
-    with tempfile.TemporaryDirectory() as directory:
-        path = Path(directory) / "station.yaml"
-        path.write_bytes(data if isinstance(data, bytes) else data.encode("utf-8", "surrogatepass"))
+    with written(data, "station.yaml") as path:
         station = refused_or_accepted(lambda: load_station(path), StationError)
     if station is not None:
         _usable(station)
