@@ -14,8 +14,6 @@ from pydantic import Field, Strict
 
 #: A pick, a box change or the time left of a pick under way, seconds: an hour is no pick.
 MAX_PICK_SECONDS: Final = 3600.0
-#: Any time of a plan or a recording, seconds from its start: about eleven days.
-MAX_TIME_SECONDS: Final = 1e6
 #: A solver's time limit per solve, seconds.
 MAX_TIME_LIMIT_SECONDS: Final = 3600.0
 #: A pick's strain: a REBA score, 1 to 15 (0 for no strain at all).
@@ -29,6 +27,14 @@ MAX_HEIGHT_CM: Final = 300.0
 #: The most objects one kit (one instance) may hold. Above it the exact backends do not
 #: reach a plan better than the human alone within a 10 s limit (benchmarks/limits.py).
 MAX_KIT_OBJECTS: Final = 500
+#: The time a re-plan may expect a pick under way still to take (a pick far overdue may be
+#: expected to take longer than any pick is planned to), seconds: about eleven days.
+MAX_REMAINING_SECONDS: Final = 1e6
+#: Any time of a plan, seconds from the moment of planning: every pick of the largest kit
+#: one after the other, at the longest, after a box change and the longest remaining time.
+MAX_PLAN_SECONDS: Final = (MAX_KIT_OBJECTS + 1) * MAX_PICK_SECONDS + MAX_REMAINING_SECONDS
+#: Any time of a recording, seconds from its start: about eleven days.
+MAX_RECORDING_SECONDS: Final = 1e6
 #: The most objects a station's rack may hold, and the most kits a station may order.
 MAX_RACK_OBJECTS: Final = 10_000
 MAX_KITS: Final = 100_000
@@ -55,11 +61,16 @@ Flag = Annotated[bool, Strict()]
 
 #: A pick's duration: more than 0, at most an hour.
 PickSeconds = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, le=MAX_PICK_SECONDS)]
-#: A box change, or the time left of a pick under way: 0 to an hour.
+#: A box change: 0 to an hour.
 WaitSeconds = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0, le=MAX_PICK_SECONDS)]
+#: The time left of a pick under way, as a re-plan expects it: a pick far overdue may be
+#: expected to take longer than any pick is planned to.
+RemainingSeconds = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, ge=0, le=MAX_REMAINING_SECONDS)
+]
 #: A time of a plan, seconds from the moment of planning.
 PlanSeconds = Annotated[
-    float, Strict(), Field(allow_inf_nan=False, ge=-MAX_TIME_SECONDS, le=MAX_TIME_SECONDS)
+    float, Strict(), Field(allow_inf_nan=False, ge=-MAX_PLAN_SECONDS, le=MAX_PLAN_SECONDS)
 ]
 #: A solver's time limit.
 TimeLimit = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, le=MAX_TIME_LIMIT_SECONDS)]

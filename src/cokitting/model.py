@@ -30,6 +30,7 @@ from cokitting.bounds import (
     PickSeconds,
     PlanSeconds,
     Position,
+    RemainingSeconds,
     Strain,
     WaitSeconds,
 )
@@ -120,8 +121,8 @@ class Instance(BaseModel):
     alpha: Fraction
     box_change_time: WaitSeconds
     first: Flag = True
-    human_remaining: WaitSeconds | None = None
-    robot_remaining: WaitSeconds | None = None
+    human_remaining: RemainingSeconds | None = None
+    robot_remaining: RemainingSeconds | None = None
     human_x: Position | None = None
     robot_x: Position | None = None
 

@@ -43,8 +43,8 @@ import numpy.typing as npt
 from cokitting.bounds import (
     MAX_COORDINATE_METRES,
     MAX_HEIGHT_CM,
+    MAX_RECORDING_SECONDS,
     MAX_STATURE_CM,
-    MAX_TIME_SECONDS,
     MIN_STATURE_CM,
 )
 from cokitting.documents import DecodeError, decode_json
@@ -112,8 +112,8 @@ class Recording:
                 raise RecordingError(f"frame {k}: a pick frame needs object_height_cm")
         if not np.all(np.isfinite(self.times_s)) or np.any(np.diff(self.times_s) < 0):
             raise RecordingError("time_s: times must be finite and never decrease")
-        if np.any(np.abs(self.times_s) > MAX_TIME_SECONDS):
-            raise RecordingError(f"time_s: a time beyond {MAX_TIME_SECONDS:g} s")
+        if np.any(np.abs(self.times_s) > MAX_RECORDING_SECONDS):
+            raise RecordingError(f"time_s: a time beyond {MAX_RECORDING_SECONDS:g} s")
         if np.any(self.object_heights_cm < 0) or np.any(self.object_heights_cm > MAX_HEIGHT_CM):
             raise RecordingError(f"object_height_cm: a height outside [0, {MAX_HEIGHT_CM:g}] cm")
         tracked = self.states != Tracking.not_tracked

@@ -40,6 +40,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from cokitting.bounds import MAX_PICK_SECONDS
 from cokitting.execution.durations import Lognormal, log_variance
 from cokitting.execution.records import ExecutedPick
 from cokitting.model import Agent
@@ -508,8 +509,9 @@ class LearnedDurations:
         return self.of(agent).distribution(object_id, nominal, time / HOUR)
 
     def planning_duration(self, agent: Agent, object_id: str, nominal: float, time: float) -> float:
-        """The learned mean, on the plans' grid (never below one step)."""
-        mean = self.distribution(agent, object_id, nominal, time).mean
+        """The learned mean, on the plans' grid (never below one step, nor above the longest
+        pick a plan takes)."""
+        mean = min(self.distribution(agent, object_id, nominal, time).mean, MAX_PICK_SECONDS)
         return round(max(round(mean / PLANNING_STEP), 1) * PLANNING_STEP, 6)
 
 
