@@ -234,3 +234,16 @@ def test_numeric_options_out_of_their_bounds_are_refused_by_name(args: list[str]
     assert "Traceback" not in result.stderr
     named = next((a for a in args if a.startswith("--") and a != "--json"), "neck_twist")
     assert named in result.stderr
+
+
+def test_a_stored_plan_that_does_not_read_is_one_error_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "runs.db"
+    assert runner.invoke(app, ["demo", "--kits", "1", "--db", f"sqlite:///{path}"]).exit_code == 0
+    with sqlite3.connect(path) as connection:
+        connection.execute("UPDATE plans SET instance = json_set(instance, '$.alpha', 'yes')")
+    result = runner.invoke(app, ["report", "2", "--db", f"sqlite:///{path}"])
+    line = _one_error_line(result)
+    assert "run 2, kit 0, plan 0: alpha: Input should be a valid number" in line

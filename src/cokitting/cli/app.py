@@ -290,6 +290,8 @@ def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
         fail(str(exc))
     try:
         yield store
+    except StoreError as exc:  # a run that does not read
+        fail(str(exc))
     except SQLAlchemyError as exc:
         fail(
             f"{store.url}: the run store cannot be used (read-only, or not shaped as a run "

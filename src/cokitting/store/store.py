@@ -51,7 +51,7 @@ from cokitting.execution import (
     RunMetrics,
 )
 from cokitting.execution.metrics import KitMetrics
-from cokitting.model import Agent, Instance, Schedule
+from cokitting.model import Agent, InputError, parse_instance, parse_schedule
 from cokitting.store.codec import (
     EntrySource,
     UnknownEntryError,
@@ -760,12 +760,18 @@ def _executed_pick(row: RowMapping) -> ExecutedPick:
 
 
 def _plan_record(row: RowMapping) -> PlanRecord:
+    try:
+        instance = parse_instance(row["instance"])
+        schedule = parse_schedule(row["schedule"])
+    except InputError as exc:
+        where = f"run {row['run_id']}, kit {row['kit']}, plan {row['number']}"
+        raise StoreError(f"{where}: {exc}") from None
     return PlanRecord(
         kit=row["kit"],
         number=row["number"],
         time=row["time"],
         cause=Cause(row["cause"]),
-        instance=Instance.model_validate(row["instance"]),
-        schedule=Schedule.model_validate(row["schedule"]),
+        instance=instance,
+        schedule=schedule,
         fallback=row["fallback"],
     )
