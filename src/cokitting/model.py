@@ -49,14 +49,22 @@ class Status(StrEnum):
     UNKNOWN = "unknown"
 
 
+#: The most problems a message lists (a file of a thousand bad objects is not read out).
+MAX_LISTED_PROBLEMS = 10
+
+
 class InputError(ValueError):
-    """Data that does not validate; the message names every field that is wrong."""
+    """Data that does not validate; the message names the fields that are wrong (the first
+    `MAX_LISTED_PROBLEMS`; ``problems`` has them all)."""
 
     def __init__(self, problems: Sequence[str], source: str | None = None) -> None:
         self.problems = tuple(problems)
         self.source = source
         where = f"{source}: " if source else ""
-        super().__init__(where + "; ".join(self.problems))
+        listed = list(self.problems[:MAX_LISTED_PROBLEMS])
+        if len(self.problems) > MAX_LISTED_PROBLEMS:
+            listed.append(f"and {len(self.problems) - MAX_LISTED_PROBLEMS} more")
+        super().__init__(where + "; ".join(listed))
 
 
 class InstanceError(InputError):

@@ -7,7 +7,7 @@ worker for it), the kit orders, the executor's settings and the simulated agents
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Annotated, Any, Literal, Self
 
 import numpy as np
@@ -41,7 +41,7 @@ from cokitting.execution import (
     PlanDurations,
     Settings,
 )
-from cokitting.model import KitObject, ObjectId
+from cokitting.model import InputError, KitObject, ObjectId
 from cokitting.station.profiles import HumanProfile, RobotProfile
 
 #: ``strain(worker_height_cm, object_height_cm, load_kg)``: the REBA score of one pick.
@@ -54,13 +54,8 @@ _STRAIN_ARGUMENTS = {"object_height_cm": "height", "load_kg": "weight"}
 _KIT_STREAM = 7
 
 
-class StationError(ValueError):
-    """A station that cannot be used; the message names every field that is wrong."""
-
-    def __init__(self, problems: Sequence[str], source: str | None = None) -> None:
-        self.problems = tuple(problems)
-        where = f"{source}: " if source else ""
-        super().__init__(where + "; ".join(self.problems))
+class StationError(InputError):
+    """A station that cannot be used; the message names the fields that are wrong."""
 
 
 class Duration(BaseModel):
