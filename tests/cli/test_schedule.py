@@ -174,3 +174,9 @@ def test_validate_refuses_a_schedule_with_nan_times_and_prints_standard_json(
     for extra in ([], ["--json"]):
         line = _one_error_line(run("validate", str(kits[0]), str(path), *extra))
         assert "picks[0].start: Input should be a finite number" in line
+
+
+def test_standard_input_that_is_not_utf8_is_one_error_line() -> None:
+    result = CliRunner().invoke(app, ["schedule", "-"], input=b"\xe9t\xe9")
+    line = _one_error_line(Ran(result.exit_code, result.stdout, result.stderr))
+    assert line == "error: <stdin>: not UTF-8 text (byte 0: b'\\xe9')"
