@@ -38,7 +38,9 @@ SOLVERS = ("cpsat", "milp")
 OVERRUN = 1.25
 
 
-def _objects(rng: random.Random, n: int, draw: Callable[[random.Random, int], dict[str, Any]]):
+def _objects(
+    rng: random.Random, n: int, draw: Callable[[random.Random, int], dict[str, Any]]
+) -> tuple[KitObject, ...]:
     return tuple(KitObject(id=str(k), **draw(rng, k)) for k in range(n))
 
 
@@ -150,10 +152,9 @@ def main() -> None:
                     worst_ratio = max(worst_ratio, ratio)
                     worst_memory = max(worst_memory, got["peak_mb"])
                     objective = "—" if got["objective"] is None else f"{got['objective']:.3f}"
-                    rows.append(
-                        [family, solver, f"{limit:g}", f"{got['wall']:.2f}", f"{ratio:.2f}",
-                         got["status"], objective, f"{got['peak_mb']:.0f}"]  # fmt: skip
-                    )
+                    wall, peak = f"{got['wall']:.2f}", f"{got['peak_mb']:.0f}"
+                    row = [family, solver, f"{limit:g}", wall, f"{ratio:.2f}"]
+                    rows.append([*row, got["status"], objective, peak])
         header = ["kit family", "backend", "limit [s]", "wall [s]", "wall / limit", "status",
                   "objective (human alone: 1)", "peak memory [MB]"]  # fmt: skip
         print(markdown_table(header, rows))
