@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import json
-import os
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from importlib.metadata import version
 from pathlib import Path
 from typing import Annotated, Any
@@ -21,14 +18,13 @@ import cokitting
 from cokitting.cli import app
 from cokitting.cli.app import (
     COMMANDS,
-    Terminated,
     command_group,
     load_command,
     number_in,
     old_spellings,
-    stop_on_sigterm,
 )
 from cokitting.examples import example_text
+from cokitting.signals import Terminated
 
 runner = CliRunner()
 
@@ -186,17 +182,6 @@ def test_a_read_only_store_is_one_error_line(
     read_only = f"sqlite:///file:{tmp_path / 'runs.db'}?mode=ro&uri=true"
     line = _one_error_line(runner.invoke(app, ["demo", "--kits", "1", "--db", read_only]))
     assert "readonly database" in line
-
-
-def test_sigterm_raises_terminated_where_the_command_is() -> None:
-    previous = signal.getsignal(signal.SIGTERM)
-    try:
-        stop_on_sigterm()
-        with pytest.raises(Terminated):
-            os.kill(os.getpid(), signal.SIGTERM)
-            time.sleep(5)  # the handler runs at the next bytecode
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 @pytest.mark.parametrize(("interrupt", "status"), [(Terminated, 143), (KeyboardInterrupt, 130)])

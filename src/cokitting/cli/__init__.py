@@ -1,6 +1,7 @@
 """The `cokit` command: `app` lists every command and loads each one's module when it runs."""
 
-from cokitting.cli.app import app, stop_on_sigterm
+from cokitting.cli.app import app
+from cokitting.signals import stop_on_sigterm
 
 
 def main() -> None:

@@ -1,6 +1,7 @@
 """The `cokit` application and what every command shares: its options, input errors, input.
 
-`cokit` starts at once: this module imports typer and click only. Each command module is
+`cokit` starts at once: this module imports typer and click only (and `cokitting.signals`,
+of the standard library). Each command module is
 imported when its command runs (or shows its help); until then the list of commands
 comes from `COMMANDS`. A command module imports what its command needs inside the command.
 """
@@ -9,17 +10,17 @@ from __future__ import annotations
 
 import importlib
 import math
-import signal
 import sys
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 from typer.core import TyperCommand, TyperGroup
+
+from cokitting.signals import exit_status
 
 if TYPE_CHECKING:
     from typer._click import Command, Context, HelpFormatter  # the click that typer runs on
@@ -102,28 +103,6 @@ def load_command(name: str) -> Command:
     return group.commands[name]
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the command is, so that it stops as Ctrl-C stops it: a run under
-    way is marked interrupted and keeps what it recorded."""
-
-    signal = signal.SIGTERM
-
-
-def stop_on_sigterm() -> None:
-    """From now on SIGTERM raises `Terminated` in the main thread."""
-
-    def terminate(signum: int, frame: FrameType | None) -> None:
-        raise Terminated
-
-    signal.signal(signal.SIGTERM, terminate)
-
-
-def interrupted_status(interrupt: KeyboardInterrupt) -> int:
-    """The exit status of a command stopped by ``interrupt``: 128 + its signal, 130 for
-    Ctrl-C, 143 for SIGTERM."""
-    return 128 + int(getattr(interrupt, "signal", signal.SIGINT))
-
-
 class LazyGroup(TyperGroup):
     """The top-level group: it lists `COMMANDS` and loads a command when it is called; a
     command stopped by Ctrl-C or SIGTERM exits with 130 or 143 (click would say 1)."""
@@ -135,7 +114,7 @@ class LazyGroup(TyperGroup):
             from cokitting.cli.console import err
 
             err.print("interrupted")
-            raise typer.Exit(interrupted_status(interrupt)) from None
+            raise typer.Exit(exit_status(interrupt)) from None
 
     def list_commands(self, ctx: Context) -> list[str]:
         return list(COMMANDS)

@@ -20,7 +20,6 @@ from cokitting.cli.app import (
     command_group,
     commands,
     fail,
-    interrupted_status,
     maybe_store,
     old_spellings,
     opened_store,
@@ -28,6 +27,7 @@ from cokitting.cli.app import (
 )
 from cokitting.cli.worker import DurationsOption, WorkerModelOption
 from cokitting.execution import HumanRemaining, Mode
+from cokitting.signals import exit_status
 from cokitting.simulation.alpha_study import KIT_SIZES, KITS_PER_SIZE
 from cokitting.simulation.experiment import CYCLES, MIN_OBJECTS
 from cokitting.simulation.worker_study import KITS, SEEDS
@@ -107,7 +107,7 @@ def simulate_command(
             )
         except KeyboardInterrupt as interrupt:
             err.print("interrupted: the run keeps what it recorded")
-            raise typer.Exit(interrupted_status(interrupt)) from None
+            raise typer.Exit(exit_status(interrupt)) from None
         if report is not None and store is not None and recorded.run_id is not None:
             write_run_report(store, recorded.run_id, report)
     if as_json:
@@ -239,7 +239,7 @@ def study_alpha_command(
     except KeyboardInterrupt as interrupt:
         # the study plans first schedules and executes none: it has no run for the store
         err.print(f"interrupted: nothing written to {out_dir}")
-        raise typer.Exit(interrupted_status(interrupt)) from None
+        raise typer.Exit(exit_status(interrupt)) from None
     except BrokenProcessPool:
         fail(f"a worker process died (killed, or out of memory): nothing written to {out_dir}", 1)
     seconds = time.perf_counter() - started
@@ -283,7 +283,7 @@ def _stops_as_a_study(url: str | None) -> Iterator[None]:
     except KeyboardInterrupt as interrupt:
         kept = "" if url is None else f"; {url} keeps every run as far as it went"
         err.print(f"interrupted{kept}")
-        raise typer.Exit(interrupted_status(interrupt)) from None
+        raise typer.Exit(exit_status(interrupt)) from None
     except BrokenProcessPool:
         kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
         fail(f"a worker process died (killed, or out of memory){kept}", status=1)
