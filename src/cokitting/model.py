@@ -18,9 +18,12 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    SerializationInfo,
+    SerializerFunctionWrapHandler,
     ValidationError,
     field_serializer,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
@@ -71,8 +74,23 @@ def _id_as_text(value: Any) -> Any:
 ObjectId = Annotated[str, BeforeValidator(_id_as_text), Field(min_length=1)]
 
 
+def _without_unset_rules(data: dict[str, Any]) -> dict[str, Any]:
+    """Leave the optional rules out of the JSON when they say nothing (no order, no pin)."""
+    for name in ("before", "human_task_before", "robot_task_before"):
+        if name in data and not data[name]:
+            del data[name]
+    if "agent" in data and data["agent"] is None:
+        del data["agent"]
+    return data
+
+
 class KitObject(BaseModel):
-    """One object of a kit, as the scheduler sees it."""
+    """One object of a kit, as the scheduler sees it.
+
+    ``before`` is the packing order: this object's pick ends before the picks of those
+    objects start, whoever makes them. ``agent`` pins the object to one agent (the worker's
+    say); the robot only where it can pick.
+    """
 
     model_config = _FROZEN
 
@@ -82,6 +100,8 @@ class KitObject(BaseModel):
     robot_duration: float | None = Field(default=None, gt=0)
     strain: float = Field(ge=0)
     robot_can_pick: bool = True
+    before: tuple[ObjectId, ...] = ()
+    agent: Agent | None = None
 
     @field_validator("x", "human_duration", "robot_duration", "strain")
     @classmethod
@@ -92,11 +112,19 @@ class KitObject(BaseModel):
     def _robot_duration_when_pickable(self) -> Self:
         if self.robot_can_pick and self.robot_duration is None:
             raise ValueError("robot_duration is required when robot_can_pick is true")
+        if self.agent == Agent.ROBOT and not self.robot_can_pick:
+            raise ValueError("agent: pinned to the robot, which cannot pick it")
         return self
 
     @field_serializer("strain")
     def _strain_compact(self, value: float) -> float | int:
         return _compact_number(value)
+
+    @model_serializer(mode="wrap")
+    def _compact(
+        self, handler: SerializerFunctionWrapHandler, info: SerializationInfo
+    ) -> dict[str, Any]:
+        return _without_unset_rules(handler(self))
 
 
 class Instance(BaseModel):
@@ -104,6 +132,8 @@ class Instance(BaseModel):
 
     ``first`` is the thesis's ``F``: a first schedule starts with the human's box change; a
     re-schedule starts from the agents' current positions and remaining pick times.
+    ``human_task_before`` and ``robot_task_before`` carry the packing order of a re-schedule
+    whose predecessor is the pick under way: those picks start after its remaining time.
     """
 
     model_config = _FROZEN
@@ -116,6 +146,8 @@ class Instance(BaseModel):
     robot_remaining: float | None = Field(default=None, ge=0)
     human_x: float | None = None
     robot_x: float | None = None
+    human_task_before: tuple[ObjectId, ...] = ()
+    robot_task_before: tuple[ObjectId, ...] = ()
 
     @field_validator("alpha", "box_change_time", "human_remaining", "robot_remaining")
     @classmethod
@@ -142,7 +174,16 @@ class Instance(BaseModel):
             ]
             if missing:
                 raise ValueError(f"{', '.join(missing)} required when first is false")
+        problems = _order_problems(self)
+        if problems:
+            raise ValueError("; ".join(problems))
         return self
+
+    @model_serializer(mode="wrap")
+    def _compact(
+        self, handler: SerializerFunctionWrapHandler, info: SerializationInfo
+    ) -> dict[str, Any]:
+        return _without_unset_rules(handler(self))
 
     @property
     def t_rem_h(self) -> float:
@@ -162,6 +203,92 @@ class Instance(BaseModel):
 
     def to_json(self) -> str:
         return self.model_dump_json(exclude_none=True)
+
+
+def _order_problems(instance: Instance) -> list[str]:
+    """Unknown ids in the packing order, a task's order on a first schedule, and cycles."""
+    ids = {o.id for o in instance.objects}
+    problems = [
+        f"objects[{k}] (id {o.id!r}).before: unknown object id {other!r}"
+        for k, o in enumerate(instance.objects)
+        for other in o.before
+        if other not in ids
+    ]
+    for name in ("human_task_before", "robot_task_before"):
+        listed: tuple[str, ...] = getattr(instance, name)
+        if listed and instance.first:
+            problems.append(f"{name}: only a re-schedule (first false) has a task under way")
+        problems += [f"{name}: unknown object id {other!r}" for other in listed if other not in ids]
+    if problems:
+        return problems
+    cycle = order_cycle({o.id: o.before for o in instance.objects})
+    if cycle:
+        return [f"objects: the packing order has a cycle: {' before '.join(map(repr, cycle))}"]
+    return []
+
+
+def order_cycle(before: Mapping[str, Sequence[str]]) -> list[str]:
+    """A cycle of the order ``before`` (id -> the ids it comes before), as ids from one back
+    to itself; empty when there is none. Ids that are not keys are ignored."""
+    state: dict[str, int] = {}  # 1 on the path being explored, 2 done
+    for root in before:
+        if root in state:
+            continue
+        path: list[str] = [root]
+        todo: list[list[str]] = [[s for s in before[root] if s in before]]
+        state[root] = 1
+        while todo:
+            if not todo[-1]:
+                todo.pop()
+                state[path.pop()] = 2
+                continue
+            node = todo[-1].pop()
+            if state.get(node) == 1:
+                return [*path[path.index(node) :], node]
+            if node not in state:
+                state[node] = 1
+                path.append(node)
+                todo.append([s for s in before[node] if s in before])
+    return []
+
+
+def restricted_order(
+    before: Mapping[str, Sequence[str]], kept: Sequence[str]
+) -> dict[str, tuple[str, ...]]:
+    """The order ``before`` among the ``kept`` ids only: ``a`` comes before ``b`` when a chain
+    of the full order leads from ``a`` to ``b`` through ids that are not kept.
+
+    A station's order applied to one kit, or a kit's order to the objects not yet picked.
+    """
+    rank = {object_id: k for k, object_id in enumerate(kept)}
+    result: dict[str, tuple[str, ...]] = {}
+    for start in kept:
+        found: list[str] = []
+        seen = {start}
+        stack = list(before.get(start, ()))
+        while stack:
+            node = stack.pop()
+            if node in seen:
+                continue
+            seen.add(node)
+            if node in rank:
+                found.append(node)
+            else:
+                stack.extend(before.get(node, ()))
+        result[start] = tuple(sorted(found, key=rank.__getitem__))
+    return result
+
+
+def remaining_objects(objects: Sequence[KitObject], kept: Sequence[str]) -> tuple[KitObject, ...]:
+    """The ``kept`` objects of a kit, with the packing order restricted to them."""
+    by_id = {o.id: o for o in objects}
+    order = restricted_order({o.id: o.before for o in objects}, kept)
+    return tuple(
+        by_id[i]
+        if by_id[i].before == order[i]
+        else by_id[i].model_copy(update={"before": order[i]})
+        for i in kept
+    )
 
 
 class Pick(BaseModel):

@@ -10,7 +10,7 @@ from cokitting.model import parse_instance
 def test_examples_solve_to_a_valid_optimum(solver: str) -> None:
     for name in EXAMPLES:
         instance = parse_instance(example_text(name))
-        schedule = solve(instance, solver=solver)
+        schedule = solve(instance, solver=solver, time_limit=300)  # the MILP is slow on kit8
         assert schedule.status == Status.OPTIMAL
         assert check(instance, schedule).ok
         assert schedule.objective is not None

@@ -12,7 +12,7 @@ from rich.table import Table
 from cokitting.cli.app import app, fail, out, read_text
 from cokitting.model import Agent, Instance, InstanceError, Schedule, parse_instance, parse_schedule
 from cokitting.plots import gantt, save
-from cokitting.scheduling import BACKENDS, DEFAULT_TIME_LIMIT, check, solve
+from cokitting.scheduling import DEFAULT_TIME_LIMIT, SolverName, check, solve
 
 
 def read_instances(paths: list[str]) -> list[tuple[str, Instance]]:
@@ -85,7 +85,7 @@ def schedule_command(
     files: Annotated[
         list[str], typer.Argument(help="Instance files (JSON); - reads standard input.")
     ],
-    solver: Annotated[str, typer.Option(help=f"Backend: {' or '.join(BACKENDS)}.")] = "cpsat",
+    solver: Annotated[SolverName, typer.Option(help="Backend.")] = SolverName.CPSAT,
     time_limit: Annotated[float, typer.Option(help="Seconds per solve.")] = DEFAULT_TIME_LIMIT,
     as_json: Annotated[
         bool, typer.Option("--json", help="One schedule per line (JSON Lines).")
@@ -95,8 +95,6 @@ def schedule_command(
     ] = None,
 ) -> None:
     """Schedule one or more kits: who picks which object, in what order and when."""
-    if solver not in BACKENDS:
-        fail(f"--solver: unknown solver {solver!r}; choose one of {', '.join(BACKENDS)}")
     if time_limit <= 0:
         fail(f"--time-limit: must be positive, got {time_limit}")
     if gantt_out is not None and gantt_out.suffix.lower() not in (".png", ".svg", ".html"):

@@ -2,25 +2,52 @@
 
 It is always feasible (it is what `T_max` is built to admit), it is the baseline the
 thesis compares against, and it is the plan an executor falls back on when a solver
-returns nothing.
+returns nothing. Objects the worker has pinned to the robot stay the robot's: it makes
+them one at a time, when the human has nothing to pick that the packing order allows, or
+after the human's last pick.
 """
 
 from __future__ import annotations
 
 from cokitting.model import Schedule, Status
 from cokitting.scheduling.problem import Problem
-from cokitting.scheduling.solution import Solution, to_schedule
+from cokitting.scheduling.solution import Solution, duration, to_schedule
 
 
 def human_only_solution(problem: Problem) -> Solution:
-    """Objects outside `I^h` first, then those the robot still occupies, in the kit's order."""
-    order = sorted(problem.objects, key=lambda i: i in problem.I_h)
+    """Objects outside `I^h` first, then those the robot still occupies, in the kit's order
+    (and the packing order); the human picks back to back, the robot's picks in between."""
+    human = frozenset(i for i in problem.objects if problem.may_take(i, True))
+    feeds_human = _feeds(problem, human)
     starts = [0.0] * problem.n
+    ends = [0.0] * problem.n
+    waiting = [len(p) for p in problem.predecessors]
+    left = set(problem.objects)
     clock = 0.0
-    for i in order:
-        starts[i] = clock = max(clock, problem.human_release[i])
-        clock += problem.human_duration[i]
-    return Solution(status=Status.FEASIBLE, human=frozenset(problem.objects), starts=tuple(starts))
+    while left:
+        ready = [i for i in left if not waiting[i]]
+        # the human's next pick; else a robot pick the human waits for; else any.
+        i = min(ready, key=lambda i: (i not in human, i not in feeds_human, i in problem.I_h, i))
+        release = problem.human_release[i] if i in human else problem.robot_release[i]
+        start = max(clock, release, *(ends[a] for a in problem.predecessors[i]))
+        starts[i], ends[i] = start, start + duration(problem, i, i in human)
+        clock = ends[i]
+        left.remove(i)
+        for j in problem.successors[i]:
+            waiting[j] -= 1
+    return Solution(status=Status.FEASIBLE, human=human, starts=tuple(starts))
+
+
+def _feeds(problem: Problem, human: frozenset[int]) -> frozenset[int]:
+    """The objects from which the packing order leads to one of the human's."""
+    found: set[int] = set()
+    stack = [a for j in human for a in problem.predecessors[j]]
+    while stack:
+        i = stack.pop()
+        if i not in found:
+            found.add(i)
+            stack.extend(problem.predecessors[i])
+    return frozenset(found)
 
 
 def human_only(problem: Problem) -> Schedule:

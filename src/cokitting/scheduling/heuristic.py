@@ -14,12 +14,15 @@ good plans. This heuristic supplies one in a few milliseconds:
 
 from __future__ import annotations
 
+import bisect
+import heapq
 import time
 from dataclasses import dataclass
 
 from cokitting.model import Status
+from cokitting.scheduling.baseline import human_only_solution
 from cokitting.scheduling.problem import Problem
-from cokitting.scheduling.solution import Solution
+from cokitting.scheduling.solution import Solution, plan_objective
 
 
 @dataclass(frozen=True)
@@ -30,94 +33,180 @@ class _Plan:
 
 
 def decode(problem: Problem, human_order: list[int], robot: frozenset[int]) -> _Plan | None:
-    """The plan of an assignment, or None if it overruns T_max."""
-    starts = [0.0] * problem.n
-    busy: list[tuple[float, float, float]] = []  # human picks (start, end, x), in time order
-    clock = 0.0
+    """The plan of an assignment, or None if it overruns T_max or makes the human wait
+    longer than constraint 7 allows."""
+    placed = _Placement(problem)
     for j in human_order:
-        start = max(clock, problem.human_release[j])
-        starts[j] = start
-        clock = start + problem.human_duration[j]
-        busy.append((start, clock, problem.x[j]))
-    human_end = clock
-    robot_clock = 0.0
-    pending = sorted(robot, key=lambda i: -problem.robot_duration[i])
-    while pending:
-        best, best_start, best_end = -1, 0.0, float("inf")
-        for i in pending:
-            start = _earliest_gap(
-                busy,
-                problem.x[i],
-                max(robot_clock, problem.robot_release[i]),
-                problem.robot_duration[i],
-            )
-            end = start + problem.robot_duration[i]
-            if end < best_end:
-                best, best_start, best_end = i, start, end
-        pending.remove(best)
-        starts[best] = best_start
-        robot_clock = best_end
-    makespan = max(human_end, robot_clock)
+        if problem.precedence:
+            for a in _robot_ancestors(problem, j, robot, placed.ends):
+                placed.robot(a)  # the packing order puts them before the human's pick
+        placed.human(j)
+    # The robot: earliest completion first. Ends only grow as the robot's clock moves on,
+    # so an end computed earlier is a lower bound: look again only at the smallest.
+    waiting = {
+        i: sum(a in robot and a not in placed.ends for a in problem.predecessors[i])
+        for i in robot
+        if i not in placed.ends
+    }
+    heap = [
+        (placed.robot_end_of(i), -problem.robot_duration[i], i) for i, w in waiting.items() if not w
+    ]
+    heapq.heapify(heap)
+    while heap:
+        end, key, i = heapq.heappop(heap)
+        fresh = placed.robot_end_of(i)
+        if fresh > end:
+            heapq.heappush(heap, (fresh, key, i))
+            continue
+        placed.robot(i)
+        for j in problem.successors[i]:
+            if j in waiting:
+                waiting[j] -= 1
+                if not waiting[j]:
+                    heapq.heappush(heap, (placed.robot_end_of(j), -problem.robot_duration[j], j))
+    makespan = max(placed.ends.values(), default=0.0)
     if makespan > problem.t_max + 1e-9:
         return None
+    human = frozenset(human_order)
+    if placed.human_end > problem.continuity_bound(human) + 1e-9:
+        return None
     strain = sum(problem.strain[j] for j in human_order)
-    return _Plan(problem.objective(makespan, strain), frozenset(human_order), tuple(starts))
+    starts = tuple(placed.starts.get(i, 0.0) for i in problem.objects)
+    return _Plan(problem.objective(makespan, strain), human, starts)
 
 
-def _earliest_gap(
-    busy: list[tuple[float, float, float]], x: float, earliest: float, length: float
-) -> float:
-    """The earliest start >= ``earliest`` of a robot pick at ``x`` that crosses no human pick."""
-    start = earliest
-    for begin, end, human_x in busy:
-        if human_x < x or end <= start:
+class _Busy:
+    """One agent's picks placed so far, in time order (they never overlap)."""
+
+    def __init__(self) -> None:
+        self.begins: list[float] = []
+        self.ends: list[float] = []
+        self.xs: list[float] = []
+
+    def add(self, begin: float, end: float, x: float) -> None:
+        self.begins.append(begin)
+        self.ends.append(end)
+        self.xs.append(x)
+
+    def earliest_gap(self, earliest: float, length: float, x: float, robot_side: bool) -> float:
+        """The earliest start >= ``earliest`` of a pick at ``x`` that overlaps none of these
+        picks it would cross (they are the human's when ``robot_side``, else the robot's)."""
+        start = earliest
+        k = bisect.bisect_right(self.ends, start)
+        while k < len(self.ends) and self.begins[k] < start + length:
+            crosses = self.xs[k] >= x if robot_side else self.xs[k] <= x
+            if crosses:
+                start = self.ends[k]
+            k += 1
+        return start
+
+
+class _Placement:
+    """Picks placed one by one, each agent's in its order, each as early as the releases,
+    the packing order and the other agent's picks it would cross allow."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self.starts: dict[int, float] = {}
+        self.ends: dict[int, float] = {}
+        self.human_busy = _Busy()
+        self.robot_busy = _Busy()
+        self.human_end = 0.0
+        self.robot_end = 0.0
+
+    def _ready(self, i: int, agent_free: float, release: float) -> float:
+        ready = max(agent_free, release)
+        for a in self.problem.predecessors[i]:
+            ready = max(ready, self.ends[a])
+        return ready
+
+    def human(self, j: int) -> None:
+        p = self.problem
+        start = self._ready(j, self.human_end, p.human_release[j])
+        start = self.robot_busy.earliest_gap(start, p.human_duration[j], p.x[j], robot_side=False)
+        self._put(j, start, p.human_duration[j], self.human_busy)
+        self.human_end = self.ends[j]
+
+    def robot_end_of(self, i: int) -> float:
+        """When the robot would end the pick of ``i`` if it made it next."""
+        p = self.problem
+        start = self._ready(i, self.robot_end, p.robot_release[i])
+        start = self.human_busy.earliest_gap(start, p.robot_duration[i], p.x[i], robot_side=True)
+        return start + p.robot_duration[i]
+
+    def robot(self, i: int) -> None:
+        length = self.problem.robot_duration[i]
+        self._put(i, self.robot_end_of(i) - length, length, self.robot_busy)
+        self.robot_end = self.ends[i]
+
+    def _put(self, i: int, start: float, length: float, busy: _Busy) -> None:
+        self.starts[i], self.ends[i] = start, start + length
+        busy.add(start, start + length, self.problem.x[i])
+
+
+def _robot_ancestors(
+    problem: Problem, j: int, robot: frozenset[int], placed: dict[int, float]
+) -> list[int]:
+    """The robot's picks not yet placed that the packing order puts before ``j``, in order."""
+    found: set[int] = set()
+    stack = list(problem.predecessors[j])
+    while stack:
+        a = stack.pop()
+        if a in found or a in placed:
             continue
-        if begin >= start + length:
-            break
-        start = end
-    return start
+        found.add(a)
+        stack.extend(problem.predecessors[a])
+    return sorted((a for a in found if a in robot), key=problem.rank.__getitem__)
 
 
-def _orders(problem: Problem, human: frozenset[int]) -> list[list[int]]:
-    """The human's candidate orders: outside `I^h` first, then left to right or right to left."""
-    ascending = sorted(human, key=lambda j: (j in problem.I_h, problem.x[j]))
-    descending = sorted(human, key=lambda j: (j in problem.I_h, -problem.x[j]))
-    return [ascending, descending]
+class _Decoder:
+    """The best of the decoder's plans over the human's candidate orders: outside `I^h`
+    first, then left to right or right to left, as far as the packing order allows."""
 
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self.orders = [
+            problem.topological(lambda j: (j in problem.I_h, problem.x[j])),
+            problem.topological(lambda j: (j in problem.I_h, -problem.x[j])),
+        ]
 
-def _best_of(problem: Problem, human: frozenset[int]) -> _Plan | None:
-    robot = frozenset(problem.objects) - human
-    plans = [decode(problem, order, robot) for order in _orders(problem, human)]
-    feasible = [p for p in plans if p is not None]
-    return min(feasible, key=lambda p: p.objective, default=None)
+    def best(self, human: frozenset[int]) -> _Plan | None:
+        robot = frozenset(self.problem.objects) - human
+        plans = [decode(self.problem, [j for j in o if j in human], robot) for o in self.orders]
+        feasible = [p for p in plans if p is not None]
+        return min(feasible, key=lambda p: p.objective, default=None)
 
 
 def decoded(problem: Problem, human: frozenset[int]) -> Solution:
-    """The decoder's plan for a given assignment (it always fits: the robot can wait)."""
-    plan = _best_of(problem, human)
-    if plan is None:  # overruns T_max: leave every object to the human
-        plan = _best_of(problem, frozenset(problem.objects))
-        assert plan is not None
+    """The decoder's plan for a given assignment, or the human-only plan if it does not fit."""
+    plan = _Decoder(problem).best(human)
+    if plan is None:
+        return human_only_solution(problem)
     return Solution(status=Status.FEASIBLE, human=plan.human, starts=plan.starts)
 
 
 def heuristic_solution(problem: Problem, budget_seconds: float = 0.05) -> Solution:
-    """A good feasible plan, found within about ``budget_seconds``."""
+    """A good feasible plan, found within about ``budget_seconds`` (the human-only plan,
+    at least, whatever the budget)."""
     deadline = time.perf_counter() + budget_seconds
-    must_human = frozenset(i for i in problem.objects if not problem.pickable[i])
-    best = _best_of(problem, frozenset(problem.objects))
-    assert best is not None  # the human-only plan always fits in T_max
+    decoder = _Decoder(problem)
+    baseline = human_only_solution(problem)
+    best = _Plan(plan_objective(problem, baseline), baseline.human, baseline.starts)
+    must_human = frozenset(i for i in problem.objects if not problem.may_take(i, False))
+    must_robot = frozenset(i for i in problem.objects if not problem.may_take(i, True))
     for line in sorted(set(problem.x)):
+        if time.perf_counter() >= deadline:
+            break
         human = frozenset(i for i in problem.objects if problem.x[i] < line) | must_human
-        plan = _best_of(problem, human)
+        plan = decoder.best(human - must_robot)
         if plan is not None and plan.objective < best.objective:
             best = plan
     improved = True
-    movable = [i for i in problem.objects if problem.pickable[i]]
+    movable = [i for i in problem.objects if i not in must_human | must_robot]
     while improved and time.perf_counter() < deadline:
         improved = False
         for i in movable:
-            plan = _best_of(problem, best.human ^ {i})
+            plan = decoder.best(best.human ^ {i})
             if plan is not None and plan.objective < best.objective - 1e-12:
                 best, improved = plan, True
             if time.perf_counter() >= deadline:

@@ -3,6 +3,10 @@
 The rows are the linearised list of the thesis, one row per printed line, with the errata
 E1–E4 fixed (README, Errata of the thesis), so that the thesis can be reproduced and the
 CP-SAT backend checked. Times are continuous, in seconds.
+
+Extensions (README, Scheduling): pins fix ``H_i``; the packing order is one row per pair,
+``t_i + D^h_i H_i + D^r_i (1 - H_i) <= t_j``; constraint 7 gains the robot durations of the
+objects ``P`` that come before others, and ``n`` is also 1 when the robot picks one of them.
 """
 
 from __future__ import annotations
@@ -15,8 +19,12 @@ import highspy
 import numpy as np
 
 from cokitting.model import Schedule, Status
+from cokitting.scheduling.deadline import Deadline, OutOfTime
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, duration, repaired
+
+#: Time kept back from HiGHS for reading its answer (seconds).
+SOLVER_MARGIN = 0.005
 
 _GAP = 1e-9
 
@@ -46,12 +54,15 @@ def _new_highs() -> highspy.Highs:
 
 
 class _Milp:
-    """The rows of section 4.3 over the columns H, J, t, T_K, Gamma_K, n, m."""
+    """The rows of section 4.3 over the columns H, J, t, T_K, Gamma_K, n, m.
 
-    def __init__(self, problem: Problem, time_limit: float) -> None:
+    Building checks ``deadline`` (the rows grow with the square of the kit) and raises
+    `OutOfTime` when it passes.
+    """
+
+    def __init__(self, problem: Problem, deadline: Deadline) -> None:
         self.problem = problem
         h = self.highs = _new_highs()
-        h.setOptionValue("time_limit", max(time_limit, 0.001))
         h.setOptionValue("mip_rel_gap", _GAP)
         h.setOptionValue("mip_abs_gap", _GAP)
         h.setOptionValue("random_seed", 0)
@@ -73,13 +84,17 @@ class _Milp:
         def row(expr: highspy.highs_linear_expression, upper: float) -> None:
             h.addConstr(expr <= upper)
 
-        for i in K:  # 1) the robot picks only what it can
-            if not p.pickable[i]:
+        for i in K:  # 1) the robot picks only what it can; and the pins
+            if not p.may_take(i, False):
                 h.addConstr(H[i] == 1)
+            elif not p.may_take(i, True):
+                h.addConstr(H[i] == 0)
+        deadline.check()
         for i, j in p.R:  # 2) no crossing
             row(t[i] - t[j] - M * H[i] + M * H[j] + M * J[i, j], 2 * M - dr[i])
             row(-t[i] + t[j] - M * H[i] + M * H[j] - M * J[i, j], M - dh[j])
         for i in K:  # 3) one pick at a time
+            deadline.check()
             for j in K:
                 if i == j:
                     continue
@@ -105,17 +120,30 @@ class _Milp:
                     row(-t[i] - M * H[i], -p.t_rem_h)
                 else:
                     row(-t[i] - M * H[i], -p.t_rem_r)
-        # 7) continuity, with E2 fixed
+        for i, j in p.precedence:  # the packing order (an extension)
+            row(t[i] - t[j] + (dh[i] - dr[i]) * H[i], -dr[i])
+        # 7) continuity, with E2 fixed; the human may wait for the robot's picks in P
         first = 1.0 if p.first else 0.0
+        leads = sorted(p.leads)
         for i in K:
+            deadline.check()
             others = sum(dh[j] * H[j] for j in K if j != i)
             expr = -others + t[i] + (M - dh[i]) * H[i]
+            for k in leads:
+                expr = expr + dr[k] * H[k]
             if not p.first:
                 expr = expr - p.t_rem_h * m - p.t_rem_r * n
-            row(expr, M - dh[i] + p.box_change * first)
+            row(expr, M - dh[i] + p.box_change * first + sum(dr[k] for k in leads))
         for i in K:
             row(H[i] - (n if i in p.I_h else m), 0.0)
-        row(n - sum(H[i] for i in K if i in p.I_h), 0.0)
+        for k in leads:
+            if p.pickable[k]:
+                row(-H[k] - n, -1.0)  # the robot picks k: 1 - H_k <= n
+        robot_leads = [k for k in leads if p.pickable[k]]
+        row(
+            n - sum(H[i] for i in K if i in p.I_h) + sum(H[k] for k in robot_leads),
+            float(len(robot_leads)),
+        )
         row(m - sum(H[i] for i in K if i not in p.I_h), 0.0)
         # 8) the makespan, with E3 fixed
         for i in K:
@@ -139,20 +167,30 @@ class _Milp:
             values[column.index] = float(plan.starts[i] < plan.starts[j])
         values[self.T.index] = max(ends)
         values[self.G.index] = float(sum(p.strain[i] for i in human))
-        values[self.n.index] = float(any(i in p.I_h for i in human))
-        values[self.m.index] = float(any(i not in p.I_h for i in human))
+        values[self.n.index] = float(p.waits_for_robot(human))
+        values[self.m.index] = float(p.waits_for_own(human))
         columns = np.array(list(values), dtype=np.int32)
         self.highs.setSolution(len(columns), columns, np.array(list(values.values())))
 
 
-def solve_milp(problem: Problem, time_limit: float, hint: Schedule | None = None) -> Solution:
+def solve_milp(
+    problem: Problem, time_limit: float | Deadline, hint: Schedule | None = None
+) -> Solution:
     """Solve the thesis's MILP with HiGHS, on one thread with a fixed seed; ``hint``, a
-    plan of the same objects (the plan being replaced), is its first incumbent if it fits."""
-    milp = _Milp(problem, time_limit)
+    plan of the same objects (the plan being replaced), is its first incumbent if it fits.
+    If the time is up before HiGHS can start, the answer is that plan, or nothing."""
+    deadline = time_limit if isinstance(time_limit, Deadline) else Deadline.after(time_limit)
     start = repaired(problem, hint) if hint is not None else None
+    try:
+        milp = _Milp(problem, deadline)
+    except OutOfTime:
+        if start is None:
+            return Solution(status=Status.UNKNOWN)
+        return Solution(Status.FEASIBLE, start.human, start.starts)
     if start is not None:
         milp.start_from(start)
     highs = milp.highs
+    highs.setOptionValue("time_limit", max(deadline.left() - SOLVER_MARGIN, 0.001))
     highs.run()
     model_status = highs.getModelStatus()
     info = highs.getInfo()

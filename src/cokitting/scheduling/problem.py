@@ -4,16 +4,27 @@
 object's earliest start per agent (constraints 4–6) and the continuity offsets
 (constraint 7), in seconds and on an integer time grid that is exact for the data.
 Backends only model and solve it.
+
+Two rules extend the thesis's model (README, Scheduling):
+
+* the packing order: a pick ends before the picks it comes ``before`` start. A pick that
+  must follow an agent's pick under way belongs to that agent's area (`I^h` for the
+  robot's, `I^r` for the human's). Constraint 7 lets the human wait for the robot's picks
+  that must come before others: the latest human end grows by their robot durations, and
+  such a robot pick counts as waiting for the robot (``n``);
+* pins: an object pinned to an agent is that agent's.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cached_property
 
-from cokitting.model import Instance
+from cokitting.model import Agent, Instance
 
 #: The finest time grid: a microsecond. Coarser grids are used when they are exact.
 FINEST_TICKS_PER_SECOND = 1_000_000
@@ -42,7 +53,6 @@ class Problem:
     t_rem_h: float
     t_rem_r: float
     L: frozenset[int]
-    R: tuple[tuple[int, int], ...]
     I_h: frozenset[int]
     I_r: frozenset[int]
     t_max: float
@@ -50,6 +60,8 @@ class Problem:
     human_release: tuple[float, ...]
     robot_release: tuple[float, ...]
     grid: TimeGrid
+    precedence: tuple[tuple[int, int], ...] = ()  # (i, j): i's pick ends before j's starts
+    pinned: tuple[Agent | None, ...] = ()  # per object, or empty when nothing is pinned
 
     @property
     def n(self) -> int:
@@ -59,14 +71,93 @@ class Problem:
     def objects(self) -> range:
         return range(len(self.ids))
 
+    @cached_property
+    def R(self) -> tuple[tuple[int, int], ...]:  # noqa: N802 (the thesis's name)
+        """The pairs (i, j), i pickable by the robot and ``x_i <= x_j``: quadratic, so made
+        only for the backends that state them one by one."""
+        x, pickable = self.x, self.pickable
+        return tuple(
+            (i, j)
+            for i in self.objects
+            for j in self.objects
+            if i != j and pickable[i] and x[i] <= x[j]
+        )
+
+    @cached_property
+    def leads(self) -> frozenset[int]:
+        """The objects whose pick must end before another's starts."""
+        return frozenset(i for i, _ in self.precedence)
+
+    @cached_property
+    def successors(self) -> tuple[tuple[int, ...], ...]:
+        result: list[list[int]] = [[] for _ in self.objects]
+        for i, j in self.precedence:
+            result[i].append(j)
+        return tuple(tuple(s) for s in result)
+
+    @cached_property
+    def predecessors(self) -> tuple[tuple[int, ...], ...]:
+        result: list[list[int]] = [[] for _ in self.objects]
+        for i, j in self.precedence:
+            result[j].append(i)
+        return tuple(tuple(p) for p in result)
+
+    def topological(self, key: Callable[[int], tuple[float, ...]]) -> list[int]:
+        """Every object, smallest ``key`` first among those whose predecessors are placed:
+        the order by ``key`` itself when it keeps the packing order."""
+        if not self.precedence:
+            return sorted(self.objects, key=lambda i: (*key(i), i))
+        waiting = [len(p) for p in self.predecessors]
+        ready = [(*key(i), i) for i in self.objects if not waiting[i]]
+        heapq.heapify(ready)
+        order = []
+        while ready:
+            i = int(heapq.heappop(ready)[-1])
+            order.append(i)
+            for j in self.successors[i]:
+                waiting[j] -= 1
+                if not waiting[j]:
+                    heapq.heappush(ready, (*key(j), j))
+        return order
+
+    @cached_property
+    def rank(self) -> tuple[int, ...]:
+        """Each object's place in one order that keeps the packing order."""
+        result = [0] * self.n
+        for k, i in enumerate(self.topological(lambda i: ())):
+            result[i] = k
+        return tuple(result)
+
+    def pin(self, i: int) -> Agent | None:
+        return self.pinned[i] if self.pinned else None
+
+    def may_take(self, i: int, human: bool) -> bool:
+        """Whether the agent may take object ``i``: constraint 1 and the pins."""
+        pin = self.pin(i)
+        if human:
+            return pin != Agent.ROBOT
+        return self.pickable[i] and pin != Agent.HUMAN
+
     def continuity_bound(self, human: frozenset[int]) -> float:
         """Constraint 7: the latest end of any human pick, given the objects the human takes."""
         load = sum(self.human_duration[i] for i in human)
+        load += sum(self.robot_duration[i] for i in self.leads if i not in human)
         if self.first:
             return load + self.box_change
-        n = any(i in self.I_h for i in human)
-        m = any(i not in self.I_h for i in human)
-        return load + self.t_rem_h * m + self.t_rem_r * n
+        return (
+            load
+            + self.t_rem_h * self.waits_for_own(human)
+            + self.t_rem_r * self.waits_for_robot(human)
+        )
+
+    def waits_for_robot(self, human: frozenset[int]) -> bool:
+        """The thesis's ``n``: the human takes an object in the robot's area, or the robot
+        makes a pick that must come before another."""
+        return any(i in self.I_h for i in human) or any(i not in human for i in self.leads)
+
+    def waits_for_own(self, human: frozenset[int]) -> bool:
+        """The thesis's ``m``: the human takes an object outside the robot's area."""
+        return any(i not in self.I_h for i in human)
 
     def objective(self, makespan: float, strain: float) -> float:
         """The weighted objective of section 4.3."""
@@ -177,16 +268,30 @@ def build_problem(instance: Instance) -> Problem:
     idx = range(len(objects))
 
     L = frozenset(i for i in idx if pickable[i] and dr[i] < tb)
-    R = tuple((i, j) for i in idx for j in idx if i != j and pickable[i] and x[i] <= x[j])
     if first:
         I_h: frozenset[int] = frozenset()
         I_r: frozenset[int] = frozenset()
     else:
         assert instance.robot_x is not None and instance.human_x is not None
-        I_h = frozenset(i for i in idx if x[i] >= instance.robot_x and t_rem_h <= t_rem_r)
-        I_r = frozenset(
-            i for i in idx if pickable[i] and x[i] <= instance.human_x and t_rem_r <= t_rem_h
+        after_robot = set(instance.robot_task_before)
+        after_human = set(instance.human_task_before)
+        I_h = frozenset(
+            i
+            for i in idx
+            if (x[i] >= instance.robot_x or ids[i] in after_robot) and t_rem_h <= t_rem_r
         )
+        I_r = frozenset(
+            i
+            for i in idx
+            if pickable[i]
+            and (x[i] <= instance.human_x or ids[i] in after_human)
+            and t_rem_r <= t_rem_h
+        )
+    index = {object_id: i for i, object_id in enumerate(ids)}
+    precedence = tuple(
+        dict.fromkeys((i, index[later]) for i, o in enumerate(objects) for later in o.before)
+    )
+    pins = tuple(o.agent for o in objects)
 
     # E4: the box change belongs in T_max, or a human-only first schedule is infeasible.
     t_max = sum(max(dh[i], dr[i]) for i in idx) + max(t_rem_h, t_rem_r) + (tb if first else 0.0)
@@ -214,7 +319,6 @@ def build_problem(instance: Instance) -> Problem:
         t_rem_h=t_rem_h,
         t_rem_r=t_rem_r,
         L=L,
-        R=R,
         I_h=I_h,
         I_r=I_r,
         t_max=t_max,
@@ -222,4 +326,6 @@ def build_problem(instance: Instance) -> Problem:
         human_release=human_release,
         robot_release=robot_release,
         grid=grid,
+        precedence=precedence,
+        pinned=pins if any(pins) else (),
     )

@@ -8,6 +8,7 @@ makespan when alpha is 0), and recomputes makespan, strain and objective from th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from cokitting.model import Agent, Pick, Schedule, Status
@@ -40,17 +41,22 @@ def _conflicts(problem: Problem, human: frozenset[int], a: int, b: int) -> bool:
     return problem.x[robot] <= problem.x[person]
 
 
-def left_shift(problem: Problem, human: frozenset[int], starts: tuple[float, ...]) -> list[float]:
-    """The earliest start times that keep the solver's order of every conflicting pair."""
-    order = sorted(problem.objects, key=lambda i: starts[i])
+def left_shift(problem: Problem, human: frozenset[int], starts: Sequence[float]) -> list[float]:
+    """The earliest start times that keep the solver's order of every conflicting pair and
+    the packing order (a plan that breaks it is first reordered, earliest start first)."""
+    order = problem.topological(lambda i: (starts[i],))
     shifted = [0.0] * problem.n
+    ends = [0.0] * problem.n
     for k, b in enumerate(order):
         is_human = b in human
         earliest = problem.human_release[b] if is_human else problem.robot_release[b]
         for a in order[:k]:
-            if _conflicts(problem, human, a, b):
-                earliest = max(earliest, shifted[a] + duration(problem, a, a in human))
+            if ends[a] > earliest and _conflicts(problem, human, a, b):
+                earliest = ends[a]
+        for a in problem.predecessors[b]:
+            earliest = max(earliest, ends[a])
         shifted[b] = earliest
+        ends[b] = earliest + duration(problem, b, is_human)
     return shifted
 
 
@@ -58,15 +64,15 @@ def repaired(problem: Problem, schedule: Schedule) -> Solution | None:
     """``schedule``'s assignment and order of picks, moved as early as this problem allows.
 
     It turns the plan being replaced into a first plan for the re-plan. None when it cannot
-    be kept: it misses an object, gives the robot one it cannot pick, or the human would
-    have to wait (constraint 7) or the kit would overrun T_max.
+    be kept: it misses an object, gives an agent one it may not take (constraint 1, a pin),
+    or the human would have to wait (constraint 7) or the kit would overrun T_max.
     """
     index = {object_id: i for i, object_id in enumerate(problem.ids)}
     picks = [p for p in schedule.picks if p.object in index]
     if len(picks) != problem.n:
         return None
     human = frozenset(index[p.object] for p in picks if p.agent == Agent.HUMAN)
-    if any(not problem.pickable[i] for i in problem.objects if i not in human):
+    if any(not problem.may_take(i, i in human) for i in problem.objects):
         return None
     starts = [0.0] * problem.n
     for p in picks:
@@ -77,6 +83,13 @@ def repaired(problem: Problem, schedule: Schedule) -> Solution | None:
     if any(ends[i] > latest + 1e-9 for i in human) or max(ends) > problem.t_max + 1e-9:
         return None
     return Solution(Status.FEASIBLE, human, tuple(shifted))
+
+
+def plan_objective(problem: Problem, solution: Solution) -> float:
+    """The objective f of a plan, from its assignment and start times."""
+    ends = [solution.starts[i] + duration(problem, i, i in solution.human) for i in problem.objects]
+    strain = sum(problem.strain[i] for i in solution.human)
+    return problem.objective(max(ends, default=0.0), strain)
 
 
 def plan_metrics(problem: Problem, picks: tuple[Pick, ...]) -> tuple[float, float, float]:

@@ -87,6 +87,8 @@ def check(instance: Instance, schedule: Schedule) -> Check:
 
     for p in picks:
         o = obj(p)
+        if o.agent is not None and p.agent != o.agent:
+            problems.append(f"pin: {o.id!r} is pinned to the {o.agent}, but the {p.agent} picks it")
         if p.agent == Agent.ROBOT and not o.robot_can_pick:
             problems.append(f"constraint 1: the robot picks {o.id!r}, which it cannot pick")
             continue
@@ -118,7 +120,33 @@ def check(instance: Instance, schedule: Schedule) -> Check:
                     f"the human at {h.object!r} (x={obj(h).x:g})"
                 )
 
+    # The packing order: a pick ends before the picks it comes before start, and a pick
+    # that follows an agent's pick under way starts after its remaining time.
+    for p in picks:
+        for later in obj(p).before:
+            q = seen.get(later)
+            if q is not None and q.start < p.end - TIME_TOLERANCE:
+                problems.append(
+                    f"packing order: {later!r} starts at {q.start:g} s, before {p.object!r} "
+                    f"ends at {p.end:g} s"
+                )
+    for agent, remaining, listed in (
+        (Agent.HUMAN, rem_h, instance.human_task_before),
+        (Agent.ROBOT, rem_r, instance.robot_task_before),
+    ):
+        for later in listed:
+            q = seen.get(later)
+            if q is not None and q.start < remaining - TIME_TOLERANCE:
+                problems.append(
+                    f"packing order: {later!r} starts at {q.start:g} s, before the {agent}'s "
+                    f"pick under way ends at {remaining:g} s"
+                )
+
     # Constraints 4-6: when each agent may start.
+    def in_robot_area(o: KitObject) -> bool:
+        assert instance.robot_x is not None
+        return (o.x >= instance.robot_x or o.id in instance.robot_task_before) and rem_h <= rem_r
+
     for p in picks:
         o = obj(p)
         if instance.first:
@@ -126,13 +154,14 @@ def check(instance: Instance, schedule: Schedule) -> Check:
             earliest = tb if waits_for_box else 0.0
             rule = "constraint 4"
         elif p.agent == Agent.HUMAN:
-            assert instance.robot_x is not None
-            in_robot_area = o.x >= instance.robot_x and rem_h <= rem_r
-            earliest = rem_r if in_robot_area else rem_h
-            rule = "constraint 5" if in_robot_area else "constraint 6"
+            in_area = in_robot_area(o)
+            earliest = rem_r if in_area else rem_h
+            rule = "constraint 5" if in_area else "constraint 6"
         else:
             assert instance.human_x is not None
-            in_human_area = o.x <= instance.human_x and rem_r <= rem_h
+            in_human_area = (
+                o.x <= instance.human_x or o.id in instance.human_task_before
+            ) and rem_r <= rem_h
             earliest = rem_h if in_human_area else rem_r
             rule = "constraint 5" if in_human_area else "constraint 6"
         if p.start < earliest - TIME_TOLERANCE:
@@ -140,15 +169,18 @@ def check(instance: Instance, schedule: Schedule) -> Check:
                 f"{rule}: the {p.agent} starts {o.id!r} at {p.start:g} s, before {earliest:g} s"
             )
 
-    # Constraint 7: the human picks without idle time.
+    # Constraint 7: the human picks without idle time, but for the robot's picks that must
+    # come before others (the packing order).
     if humans:
+        in_order = {o.id for o in instance.objects if o.before}
+        robot_leads = [p for p in robots if p.object in in_order]
         load = sum(obj(p).human_duration for p in humans)
+        load += sum(obj(p).robot_duration or 0.0 for p in robot_leads)
         if instance.first:
             offset = tb
         else:
-            assert instance.robot_x is not None
-            waits = [obj(p).x >= instance.robot_x and rem_h <= rem_r for p in humans]
-            offset = rem_h * any(not w for w in waits) + rem_r * any(waits)
+            waits = [in_robot_area(obj(p)) for p in humans]
+            offset = rem_h * any(not w for w in waits) + rem_r * (any(waits) or bool(robot_leads))
         latest = load + offset
         last = max(p.end for p in humans)
         if last > latest + TIME_TOLERANCE:

@@ -15,16 +15,24 @@ bounds are nearly tight for this problem, which is what the master exploits.
 Master. Only the assignment (who picks what) and the makespan, under the work bounds: a
 relaxation whose optimum bounds the objective from below and whose assignment is, more
 often than not, the optimal one.
+
+The packing order: each object in it has one start and one end, whoever picks it, and an
+end precedes the next start. The windows start after the earliest end of every pick that
+must come before, and end early enough for the shortest work that must come after; each
+chain of the order is a set of picks that may not overlap, with its own work bound.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from ortools.sat.python import cp_model
 
 from cokitting.model import Agent, Pick, Schedule
+from cokitting.scheduling.deadline import Deadline
 from cokitting.scheduling.problem import Problem
 
 
@@ -58,26 +66,74 @@ class Window:
 
 
 def windows(problem: Problem) -> list[tuple[Window, Window | None]]:
-    """Each object's human window and robot window (None when the robot cannot pick it)."""
+    """Each object's human window and robot window (None when the robot may not take it).
+
+    With a packing order, a pick starts no earlier than the earliest end of each pick that
+    must come before it, and ends early enough for the least work that must come after it.
+    """
     grid = problem.grid
     horizon = grid.ticks(problem.t_max)
+    human_d = [grid.ticks(problem.human_duration[i]) for i in problem.objects]
+    robot_d = [grid.ticks(problem.robot_duration[i]) for i in problem.objects]
+    human_ok = [problem.may_take(i, True) for i in problem.objects]
+    robot_ok = [problem.may_take(i, False) for i in problem.objects]
+    head = [0] * problem.n  # the earliest time the pick of i may start, by the order
+    earliest_end = [0] * problem.n
+    tail = [0] * problem.n  # the least work that must follow the pick of i
+    order = sorted(problem.objects, key=problem.rank.__getitem__)
+    for i in order:
+        head[i] = max((earliest_end[a] for a in problem.predecessors[i]), default=0)
+        ends = [
+            max(head[i], grid.ticks_up(release)) + d
+            for ok, release, d in (
+                (human_ok[i], problem.human_release[i], human_d[i]),
+                (robot_ok[i], problem.robot_release[i], robot_d[i]),
+            )
+            if ok
+        ]
+        earliest_end[i] = min(ends)
+    for i in reversed(order):
+        tail[i] = max(
+            (
+                tail[j]
+                + min(d for ok, d in ((human_ok[j], human_d[j]), (robot_ok[j], robot_d[j])) if ok)
+                for j in problem.successors[i]
+            ),
+            default=0,
+        )
     result: list[tuple[Window, Window | None]] = []
     for i in problem.objects:
-        dh = grid.ticks(problem.human_duration[i])
-        human = Window(grid.ticks_up(problem.human_release[i]), horizon - dh, dh)
+        release = max(head[i], grid.ticks_up(problem.human_release[i]))
+        human = Window(release, horizon - human_d[i] - tail[i], human_d[i])
+        if not human_ok[i]:
+            human = Window(release, release - 1, human_d[i])  # empty: the robot's
         robot = None
-        if problem.pickable[i]:
-            dr = grid.ticks(problem.robot_duration[i])
-            robot = Window(grid.ticks_up(problem.robot_release[i]), horizon - dr, dr)
+        if robot_ok[i]:
+            release = max(head[i], grid.ticks_up(problem.robot_release[i]))
+            robot = Window(release, horizon - robot_d[i] - tail[i], robot_d[i])
         result.append((human, robot))
     return result
 
 
+@dataclass(frozen=True)
+class Layout:
+    """What both models are built from, computed once: each object's windows, the position
+    cliques and the chains of the packing order."""
+
+    spans: list[tuple[Window, Window | None]]
+    cliques: list[Clique]
+    chains: list[list[int]]
+
+    @classmethod
+    def of(cls, problem: Problem) -> Layout:
+        return cls(windows(problem), position_cliques(problem), order_chains(problem))
+
+
 def add_assignment_rules(
-    model: cp_model.CpModel, problem: Problem, human: list[cp_model.IntVar]
+    model: cp_model.CpModel, layout: Layout, human: list[cp_model.IntVar]
 ) -> None:
-    """Constraint 1, and no agent takes an object it has no time window for."""
-    for i, (human_window, robot_window) in enumerate(windows(problem)):
+    """Constraint 1 and the pins, and no agent takes an object it has no time window for."""
+    for i, (human_window, robot_window) in enumerate(layout.spans):
         if robot_window is None or robot_window.empty:
             model.add(human[i] == 1)
         elif human_window.empty:
@@ -86,28 +142,48 @@ def add_assignment_rules(
 
 def objective(
     problem: Problem, human: list[cp_model.IntVar], makespan: cp_model.IntVar
-) -> cp_model.LinearExpr:
+) -> cp_model.LinearExprT:
     """The integer objective that orders plans exactly as f (see `ObjectiveWeights`)."""
     weights = problem.weights
-    strain = sum(weights.strain_units(problem.strain[i]) * human[i] for i in problem.objects)
-    return weights.time * makespan + weights.strain * strain
+    coefficients = [
+        weights.strain * weights.strain_units(problem.strain[i]) for i in problem.objects
+    ]
+    return cp_model.LinearExpr.weighted_sum([makespan, *human], [weights.time, *coefficients])
 
 
 @dataclass(frozen=True)
 class _Member:
     """One agent's optional pick of one object, as the work bounds see it."""
 
-    human: cp_model.IntVar
+    object: int
     by_human: bool
     window: Window
 
-    @property
-    def literal(self) -> cp_model.LiteralT:
-        return self.human if self.by_human else ~self.human
 
-    @property
-    def presence(self) -> cp_model.LinearExpr:
-        return self.human if self.by_human else 1 - self.human
+def _presence_sum(
+    human: list[cp_model.IntVar], members: list[_Member], weight: Callable[[_Member], int]
+) -> cp_model.LinearExpr:
+    """``sum(weight(m) * presence(m))``: presence is ``human`` for the human's picks and
+    ``1 - human`` for the robot's."""
+    coefficients: dict[int, int] = {}
+    constant = 0
+    for m in members:
+        w = weight(m)
+        if m.by_human:
+            coefficients[m.object] = coefficients.get(m.object, 0) + w
+        else:
+            coefficients[m.object] = coefficients.get(m.object, 0) - w
+            constant += w
+    return (
+        cp_model.LinearExpr.weighted_sum(
+            [human[i] for i in coefficients], list(coefficients.values())
+        )
+        + constant
+    )
+
+
+def _literal(human: list[cp_model.IntVar], m: _Member) -> cp_model.LiteralT:
+    return human[m.object] if m.by_human else ~human[m.object]
 
 
 @dataclass(frozen=True)
@@ -121,7 +197,9 @@ class Clique:
 def position_cliques(problem: Problem) -> list[Clique]:
     cliques = []
     for p in sorted(set(problem.x)):
-        robot = tuple(i for i in problem.objects if problem.pickable[i] and problem.x[i] <= p)
+        robot = tuple(
+            i for i in problem.objects if problem.may_take(i, False) and problem.x[i] <= p
+        )
         human = tuple(j for j in problem.objects if problem.x[j] >= p)
         cliques.append(Clique(robot, human))
     return cliques
@@ -129,67 +207,118 @@ def position_cliques(problem: Problem) -> list[Clique]:
 
 def add_work_bounds(
     model: cp_model.CpModel,
-    problem: Problem,
+    layout: Layout,
     human: list[cp_model.IntVar],
     makespan: cp_model.IntVar,
     position_cliques_too: bool,
+    *,
+    deadline: Deadline | None = None,
 ) -> None:
     """The makespan is at least the work of any set of picks that may not overlap, from
-    the earliest time one of them may start (each agent's picks; each position clique)."""
-    spans = windows(problem)
-    by_human = {j: _Member(human[j], True, spans[j][0]) for j in problem.objects}
-    by_robot = {i: _Member(human[i], False, robot) for i, (_, robot) in enumerate(spans) if robot}
+    the earliest time one of them may start (each agent's picks; each position clique;
+    each chain of the packing order)."""
+    spans = layout.spans
+    by_human = {j: _Member(j, True, spans[j][0]) for j in range(len(spans))}
+    by_robot = {i: _Member(i, False, robot) for i, (_, robot) in enumerate(spans) if robot}
     # Every object is picked by someone, so the makespan is at least this anyway:
     floor = max(
         min(
             m.window.release + m.window.duration
             for m in (by_human[i], by_robot.get(i, by_human[i]))
         )
-        for i in problem.objects
+        for i in by_human
     )
-    for i in problem.objects:
-        choices = [by_human[i], *([by_robot[i]] if i in by_robot else [])]
-        model.add(
-            makespan >= sum((m.window.release + m.window.duration) * m.presence for m in choices)
-        )
+    for i, member in by_human.items():
+        choices = [member, *([by_robot[i]] if i in by_robot else [])]
+        end = _presence_sum(human, choices, lambda m: m.window.release + m.window.duration)
+        model.add(makespan >= end)
     groups = [list(by_human.values()), list(by_robot.values())]
+    groups += [
+        [m for i in chain for m in (by_human[i], by_robot.get(i)) if m is not None]
+        for chain in layout.chains
+    ]
     if position_cliques_too:
         groups += [
-            [by_robot[i] for i in c.robot] + [by_human[j] for j in c.human]
-            for c in position_cliques(problem)
+            [by_robot[i] for i in c.robot] + [by_human[j] for j in c.human] for c in layout.cliques
         ]
     for members in groups:
+        if deadline is not None:
+            deadline.check()
         if not members:
             continue
         earliest = min(m.window.release for m in members)
-        work = sum(m.window.duration * m.presence for m in members)
+        work = _presence_sum(human, members, lambda m: m.window.duration)
         if earliest <= floor:
             model.add(makespan >= earliest + work)
             continue
         some = model.new_bool_var("")  # the offset holds only if one of them is picked at all
-        model.add_bool_or([m.literal for m in members]).only_enforce_if(some)
-        for m in members:
-            model.add_implication(m.literal, some)
-        model.add(makespan >= earliest * some + work)
+        literals = [_literal(human, m) for m in members]
+        model.add_bool_or(literals).only_enforce_if(some)
+        for literal in literals:
+            model.add_implication(literal, some)
+        model.add(makespan >= work + earliest * some)
+
+
+def order_chains(problem: Problem) -> list[list[int]]:
+    """Chains of the packing order, one per object that nothing must follow: the longest
+    (by the shorter of the two durations) that ends at it. Their picks never overlap."""
+    if not problem.precedence:
+        return []
+    shortest = [
+        min(
+            problem.human_duration[i] if problem.may_take(i, True) else math.inf,
+            problem.robot_duration[i] if problem.may_take(i, False) else math.inf,
+        )
+        for i in problem.objects
+    ]
+    length = [0.0] * problem.n
+    previous: list[int | None] = [None] * problem.n
+    for i in sorted(problem.objects, key=problem.rank.__getitem__):
+        for a in problem.predecessors[i]:
+            if length[a] > length[i]:
+                length[i], previous[i] = length[a], a
+        length[i] += shortest[i]
+    chains: list[list[int]] = []
+    for i in problem.objects:
+        if problem.successors[i] or previous[i] is None:
+            continue
+        chain: list[int] = []
+        node: int | None = i
+        while node is not None:
+            chain.append(node)
+            node = previous[node]
+        chains.append(chain[::-1])
+    return chains
 
 
 class FullModel:
-    """The CP-SAT model of one problem, with handles on its decision variables."""
+    """The CP-SAT model of one problem, with handles on its decision variables.
 
-    def __init__(self, problem: Problem, options: CpSatOptions) -> None:
+    Building it checks ``deadline`` and raises `OutOfTime` when it passes (large kits).
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        options: CpSatOptions,
+        layout: Layout | None = None,
+        deadline: Deadline | None = None,
+    ) -> None:
         self.problem = problem
+        layout = Layout.of(problem) if layout is None else layout
         grid = problem.grid
         m = self.model = cp_model.CpModel()
         K = problem.objects
-        spans = windows(problem)
+        spans = layout.spans
 
         self.human = [m.new_bool_var(f"human_{i}") for i in K]
-        self.flags: list[tuple[cp_model.IntVar, list[cp_model.IntVar]]] = []
+        self.flags: list[tuple[cp_model.IntVar, tuple[int, ...], tuple[int, ...]]] = []
+        self.order_start: dict[int, cp_model.IntVar] = {}
         self.human_start: list[cp_model.IntVar] = []
         self.robot_start: list[cp_model.IntVar | None] = []
         human_pick: dict[int, cp_model.IntervalVar] = {}
         robot_pick: dict[int, cp_model.IntervalVar] = {}
-        add_assignment_rules(m, problem, self.human)
+        add_assignment_rules(m, layout, self.human)
         for i, (human_window, robot_window) in enumerate(spans):
             start = _start_var(m, human_window)
             self.human_start.append(start)
@@ -207,7 +336,9 @@ class FullModel:
 
         # Constraints 2 and 3.
         if options.position_cliques:
-            for clique in position_cliques(problem):
+            for clique in layout.cliques:
+                if deadline is not None:
+                    deadline.check()
                 m.add_no_overlap(
                     [robot_pick[i] for i in clique.robot] + [human_pick[j] for j in clique.human]
                 )
@@ -215,16 +346,30 @@ class FullModel:
             m.add_no_overlap(list(human_pick.values()))
             m.add_no_overlap(list(robot_pick.values()))
             for i, j in problem.R:
-                m.add_no_overlap([robot_pick[i], human_pick[j]])
+                if i in robot_pick:
+                    m.add_no_overlap([robot_pick[i], human_pick[j]])
 
-        # Constraint 7: the human picks without idle time from the start offset on.
+        # The packing order: one start and one end per object in it, whoever picks it.
+        if problem.precedence:
+            self._order(spans, human_pick, robot_pick)
+
+        # Constraint 7: the human picks without idle time from the start offset on, but
+        # for the robot's picks that must come before others.
         dh = [window.duration for window, _ in spans]
-        load = sum(dh[j] * self.human[j] for j in K)
+        waits = [
+            grid.ticks(problem.robot_duration[k]) * (1 - self.human[k])
+            for k in sorted(problem.leads)
+            if spans[k][1] is not None
+        ]
+        load = cp_model.LinearExpr.weighted_sum(self.human, dh) + sum(waits)
         if problem.first:
             latest_end = load + grid.ticks(problem.box_change)
         else:
-            n = self._any([self.human[i] for i in K if i in problem.I_h])
-            m_ = self._any([self.human[i] for i in K if i not in problem.I_h])
+            n = self._any(
+                [i for i in K if i in problem.I_h],
+                [k for k in sorted(problem.leads) if self.robot_start[k] is not None],
+            )
+            m_ = self._any([i for i in K if i not in problem.I_h], [])
             latest_end = load + grid.ticks(problem.t_rem_h) * m_ + grid.ticks(problem.t_rem_r) * n
         for i in K:
             m.add(self.human_start[i] + dh[i] <= latest_end).only_enforce_if(self.human[i])
@@ -241,7 +386,9 @@ class FullModel:
                     ~self.human[i]
                 )
         if options.work_bounds:
-            add_work_bounds(m, problem, self.human, self.makespan, options.position_cliques)
+            add_work_bounds(
+                m, layout, self.human, self.makespan, options.position_cliques, deadline=deadline
+            )
         if options.symmetry_breaking:
             self._break_symmetry()
         self.objective = objective(problem, self.human, self.makespan)
@@ -260,14 +407,47 @@ class FullModel:
                     both_robot = [~self.human[a], ~self.human[b]]
                     m.add(robot_a < robot_b).only_enforce_if(both_robot)
 
-    def _any(self, literals: list[cp_model.IntVar]) -> cp_model.IntVar:
-        """A literal that is true when any of ``literals`` is (the thesis's n and m)."""
+    def _order(
+        self,
+        spans: list[tuple[Window, Window | None]],
+        human_pick: dict[int, cp_model.IntervalVar],
+        robot_pick: dict[int, cp_model.IntervalVar],
+    ) -> None:
+        """Each object of the packing order gets one start and one end; ends precede starts."""
+        m, problem = self.model, self.problem
+        start = self.order_start
+        end: dict[int, cp_model.LinearExprT] = {}
+        for i in sorted({k for pair in problem.precedence for k in pair}):
+            human_window, robot_window = spans[i]
+            low = min(w.release for w in (human_window, robot_window) if w and not w.empty)
+            high = max(w.latest for w in (human_window, robot_window) if w and not w.empty)
+            start[i] = m.new_int_var(low, max(low, high), f"start_{i}")
+            m.add(start[i] == self.human_start[i]).only_enforce_if(self.human[i])
+            robot_start = self.robot_start[i]
+            if robot_start is None or robot_window is None:
+                end[i] = start[i] + human_window.duration
+                continue
+            m.add(start[i] == robot_start).only_enforce_if(~self.human[i])
+            end[i] = (
+                start[i]
+                + robot_window.duration
+                + (human_window.duration - robot_window.duration) * self.human[i]
+            )
+        for i, j in problem.precedence:
+            m.add(end[i] <= start[j])
+
+    def _any(self, by_human: list[int], by_robot: list[int]) -> cp_model.IntVar:
+        """A literal that is true when the human takes one of ``by_human`` or the robot one
+        of ``by_robot`` (the thesis's n and m)."""
+        literals = [self.human[i] for i in by_human] + [~self.human[i] for i in by_robot]
         flag = self.model.new_bool_var("")
         if literals:
-            self.model.add_max_equality(flag, literals)
+            self.model.add_bool_or(literals).only_enforce_if(flag)
+            for literal in literals:
+                self.model.add_implication(literal, flag)
         else:
             self.model.add(flag == 0)
-        self.flags.append((flag, literals))
+        self.flags.append((flag, tuple(by_human), tuple(by_robot)))
         return flag
 
     def add_hint(
@@ -284,11 +464,12 @@ class FullModel:
         if symmetry_breaking:
             picks = canonical_picks(self.problem, picks)
         model.clear_hints()  # type: ignore[no-untyped-call]
-        human_value: dict[int, bool] = {}
+        human: set[int] = set()
         for i, pick in enumerate(picks):
             robot_start = self.robot_start[i]
             is_human = pick.agent == Agent.HUMAN or robot_start is None
-            human_value[self.human[i].index] = is_human
+            if is_human:
+                human.add(i)
             model.add_hint(self.human[i], is_human)
             chosen, other = (
                 (self.human_start[i], robot_start)
@@ -299,8 +480,12 @@ class FullModel:
             model.add_hint(chosen, grid.ticks(pick.start))
             if other is not None:
                 model.add_hint(other, other.proto.domain[0])
-        for flag, members in self.flags:
-            model.add_hint(flag, any(human_value[m.index] for m in members))
+        for flag, by_human, by_robot in self.flags:
+            model.add_hint(
+                flag, any(i in human for i in by_human) or any(i not in human for i in by_robot)
+            )
+        for i, start in self.order_start.items():
+            model.add_hint(start, grid.ticks(picks[i].start))
         model.add_hint(self.makespan, grid.ticks(max(p.end for p in picks)))
 
     def with_assignment(self, human: frozenset[int]) -> cp_model.CpModel:
@@ -314,14 +499,24 @@ class FullModel:
 class Master:
     """The assignment master: who picks what, and the makespan, under the work bounds."""
 
-    def __init__(self, problem: Problem, options: CpSatOptions) -> None:
+    def __init__(
+        self,
+        problem: Problem,
+        options: CpSatOptions,
+        layout: Layout | None = None,
+        deadline: Deadline | None = None,
+    ) -> None:
         self.problem = problem
+        layout = Layout.of(problem) if layout is None else layout
         m = self.model = cp_model.CpModel()
         self.human = [m.new_bool_var(f"human_{i}") for i in problem.objects]
         makespan = m.new_int_var(0, problem.grid.ticks(problem.t_max), "makespan")
-        add_assignment_rules(m, problem, self.human)
-        add_work_bounds(m, problem, self.human, makespan, options.position_cliques)
-        m.minimize(objective(problem, self.human, makespan))
+        add_assignment_rules(m, layout, self.human)
+        add_work_bounds(
+            m, layout, self.human, makespan, options.position_cliques, deadline=deadline
+        )
+        self.objective = objective(problem, self.human, makespan)
+        m.minimize(self.objective)
 
     def exclude(self, human: frozenset[int]) -> None:
         """A no-good: the master may not return this assignment again."""
@@ -335,7 +530,8 @@ def _start_var(model: cp_model.CpModel, window: Window) -> cp_model.IntVar:
 
 
 def identical_groups(problem: Problem) -> list[list[int]]:
-    """Groups of objects that no plan can tell apart (same position, durations, strain)."""
+    """Groups of objects that no plan can tell apart (same position, durations, strain,
+    rules)."""
     groups: dict[tuple[object, ...], list[int]] = {}
     for i in problem.objects:
         key = (
@@ -344,6 +540,11 @@ def identical_groups(problem: Problem) -> list[list[int]]:
             problem.robot_duration[i],
             problem.strain[i],
             problem.pickable[i],
+            problem.pin(i),
+            i in problem.I_h,
+            i in problem.I_r,
+            frozenset(problem.successors[i]),
+            frozenset(problem.predecessors[i]),
         )
         groups.setdefault(key, []).append(i)
     return [group for group in groups.values() if len(group) > 1]

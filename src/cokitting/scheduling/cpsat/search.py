@@ -1,26 +1,36 @@
-"""Solving with CP-SAT: decompose first, then search the full model for the time left.
+"""Solving with CP-SAT against one deadline: first plans, decomposition, full search.
 
-1. A first plan: the plan being replaced (on a re-plan, kept in its order and moved as
-   early as the new state allows) or the heuristic's, whichever is better. It is also the
+1. First plans: the human-only plan, the plan being replaced (on a re-plan, kept in its
+   order and moved as early as the new state allows) and the heuristic's; the best is the
    answer if nothing better is found in time.
-2. Decomposition (logic-based Benders with no-good cuts): the assignment master gives an
-   assignment and a lower bound; the full model with that assignment fixed sequences it.
-   A plan that meets the bound is proven optimal at once; otherwise the assignment is cut
-   off and the master asked again, a few rounds.
-3. The full model, started from the best plan so far and told the lower bound proven so
+2. The models are built (on a very large kit the deadline may pass while building: the
+   first plan is then the answer).
+3. Decomposition (logic-based Benders): the assignment master gives an assignment and a
+   lower bound; the full model with that assignment fixed sequences it. A plan that meets
+   the bound is proven optimal at once; one that does not is still the best plan of a
+   near-best assignment. The assignment is cut off and the master asked again, its last
+   bound as a floor, a few rounds.
+4. The full model, started from the best plan so far and told the lower bound proven so
    far, for the time left.
 """
 
 from __future__ import annotations
 
 import math
-import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ortools.sat.python import cp_model
 
 from cokitting.model import Schedule, Status
-from cokitting.scheduling.cpsat.model import DEFAULT_OPTIONS, CpSatOptions, FullModel, Master
+from cokitting.scheduling.baseline import human_only_solution
+from cokitting.scheduling.cpsat.model import (
+    DEFAULT_OPTIONS,
+    CpSatOptions,
+    FullModel,
+    Layout,
+    Master,
+)
+from cokitting.scheduling.deadline import Deadline, OutOfTime
 from cokitting.scheduling.heuristic import decoded, heuristic_solution
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, duration, repaired, to_schedule
@@ -30,17 +40,13 @@ DECOMPOSITION_ROUNDS = 6
 DECOMPOSITION_SHARE = 0.8
 #: Below this many objects the full search alone is as fast (benchmarks/scheduler.py).
 DECOMPOSITION_FROM = 10
-
-
-class _Clock:
-    def __init__(self, seconds: float) -> None:
-        self.end = time.perf_counter() + seconds
-
-    def left(self, until: float | None = None) -> float:
-        return max(0.0, (self.end if until is None else until) - time.perf_counter())
-
-    def share(self, fraction: float) -> float:
-        return time.perf_counter() + fraction * self.left()
+#: The heuristic's share of the time limit, and its most.
+HEURISTIC_SHARE = 0.1
+HEURISTIC_MOST = 0.05
+#: Time kept back from every solver call for reading its answer (seconds; measured in
+#: benchmarks/scheduler.py), and the least time worth starting a call with.
+SOLVER_MARGIN = 0.005
+SOLVER_LEAST = 0.002
 
 
 def plan_value(problem: Problem, solution: Solution) -> int:
@@ -54,9 +60,9 @@ def plan_value(problem: Problem, solution: Solution) -> int:
     return weights.time * makespan + weights.strain * strain
 
 
-def _solver(seconds: float, options: CpSatOptions, lp_search: bool) -> cp_model.CpSolver:
+def _solver(deadline: Deadline, options: CpSatOptions, lp_search: bool) -> cp_model.CpSolver:
     solver = cp_model.CpSolver()
-    solver.parameters.max_time_in_seconds = max(seconds, 0.001)
+    solver.parameters.max_time_in_seconds = max(deadline.left() - SOLVER_MARGIN, 0.001)
     solver.parameters.num_workers = options.workers
     solver.parameters.random_seed = 0
     if lp_search:
@@ -64,6 +70,10 @@ def _solver(seconds: float, options: CpSatOptions, lp_search: bool) -> cp_model.
     solver.parameters.hint_conflict_limit = 0  # take a hint as a first plan, then search freely
     solver.parameters.catch_sigint_signal = False  # leave Ctrl-C to the application
     return solver
+
+
+def _worth_a_call(deadline: Deadline) -> bool:
+    return deadline.left() - SOLVER_MARGIN >= SOLVER_LEAST
 
 
 def _read(problem: Problem, solver: cp_model.CpSolver, full: FullModel) -> Solution:
@@ -81,13 +91,16 @@ class _Search:
     """The best plan so far and the best lower bound proven so far (integer objective)."""
 
     problem: Problem
-    full: FullModel
     options: CpSatOptions
+    deadline: Deadline
     plan: Solution | None = None
     value: float = math.inf
     lower: float = 0.0
+    layout: Layout | None = field(default=None, repr=False)
 
-    def offer(self, plan: Solution) -> None:
+    def offer(self, plan: Solution | None) -> None:
+        if plan is None:
+            return
         value = plan_value(self.problem, plan)
         if value < self.value:
             self.plan, self.value = plan, value
@@ -96,78 +109,102 @@ class _Search:
     def proven(self) -> bool:
         return self.plan is not None and self.lower >= self.value
 
-    def decompose(self, clock: _Clock) -> None:
-        master = Master(self.problem, self.options)
-        stop = clock.share(DECOMPOSITION_SHARE)
+    def decompose(self, full: FullModel, layout: Layout) -> None:
+        master = Master(self.problem, self.options, layout, self.deadline)
+        stop = self.deadline.share(DECOMPOSITION_SHARE)
         explored = math.inf  # the least lower bound of the assignments cut off so far
         for _ in range(DECOMPOSITION_ROUNDS):
-            if self.proven or clock.left(stop) <= 0:
+            if self.proven or not _worth_a_call(stop):
                 return
-            solver = _solver(clock.left(stop), self.options, lp_search=False)
+            solver = _solver(stop, self.options, lp_search=False)
             code = solver.solve(master.model)
             if code == cp_model.INFEASIBLE:  # every assignment has been cut off
                 self.lower = max(self.lower, explored)
                 return
-            if code != cp_model.OPTIMAL:
+            if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 self.lower = max(self.lower, min(solver.best_objective_bound, explored))
                 return
             human = frozenset(
                 i for i in self.problem.objects if solver.boolean_value(master.human[i])
             )
-            bound = math.floor(solver.objective_value)  # the master's, for this assignment too
+            bound = math.ceil(solver.best_objective_bound - 1e-6)  # for this assignment too
             self.lower = max(self.lower, min(bound, explored))
             if self.proven:
                 return
-            # Can this assignment be sequenced to meet the bound? A feasibility question,
-            # which CP-SAT answers far faster than the optimisation.
-            fixed = self.full.with_assignment(human)
-            fixed.add(self.full.objective <= bound)
-            start = decoded(self.problem, human)
-            self.full.add_hint(
-                to_schedule(self.problem, start), self.options.symmetry_breaking, fixed
-            )
-            solver = _solver(clock.left(stop), self.options, lp_search=False)
-            code = solver.solve(fixed)
-            if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-                self.offer(_read(self.problem, solver, self.full))
-            elif code == cp_model.INFEASIBLE:  # its best plan is worse than the bound
-                explored = min(explored, bound + 1)
-            else:
-                explored = min(explored, bound)
+            explored = min(explored, self._sequence(full, human, bound, stop))
+            if code != cp_model.OPTIMAL:  # out of time in the master
+                return
             master.exclude(human)
+            master.model.add(master.objective >= bound)
+
+    def _sequence(
+        self, full: FullModel, human: frozenset[int], bound: int, stop: Deadline
+    ) -> float:
+        """Sequence an assignment whose plans are worth at least ``bound``; returns a lower
+        bound on its best plan. Only plans better than the best so far are looked for."""
+        fixed = full.with_assignment(human)
+        if math.isfinite(self.value):
+            fixed.add(full.objective <= int(self.value) - 1)
+        fixed.add(full.objective >= bound)
+        full.add_hint(
+            to_schedule(self.problem, decoded(self.problem, human)),
+            self.options.symmetry_breaking,
+            fixed,
+        )
+        if not _worth_a_call(stop):
+            return bound
+        solver = _solver(stop, self.options, lp_search=False)
+        code = solver.solve(fixed)
+        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            self.offer(_read(self.problem, solver, full))
+        if code == cp_model.OPTIMAL:
+            return float(solver.objective_value)
+        if code == cp_model.INFEASIBLE:  # no better than the plan we have
+            return self.value
+        return max(bound, math.ceil(solver.best_objective_bound - 1e-6))
+
+    def full_search(self, full: FullModel) -> None:
+        if self.plan is not None:
+            full.add_hint(to_schedule(self.problem, self.plan), self.options.symmetry_breaking)
+        full.model.add(full.objective >= math.ceil(self.lower))
+        if not _worth_a_call(self.deadline):
+            return
+        solver = _solver(self.deadline, self.options, self.options.lp_search)
+        code = solver.solve(full.model)
+        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            self.offer(_read(self.problem, solver, full))
+        if code == cp_model.OPTIMAL:
+            self.lower = self.value
+        elif code in (cp_model.FEASIBLE, cp_model.UNKNOWN):
+            self.lower = max(self.lower, solver.best_objective_bound)
 
 
 def solve_cpsat(
     problem: Problem,
-    time_limit: float,
+    time_limit: float | Deadline,
     hint: Schedule | None = None,
     options: CpSatOptions = DEFAULT_OPTIONS,
 ) -> Solution:
-    """Solve with CP-SAT; deterministic for a given input, options and time limit."""
-    clock = _Clock(time_limit)
-    full = FullModel(problem, options)
-    search = _Search(problem, full, options)
-    heuristic = heuristic_solution(problem, budget_seconds=min(0.05, time_limit / 10))
+    """Solve with CP-SAT by ``time_limit`` (seconds from now, or a deadline); deterministic
+    for a given input and options when it proves the optimum in time."""
+    deadline = time_limit if isinstance(time_limit, Deadline) else Deadline.after(time_limit)
+    search = _Search(problem, options, deadline)
+    search.offer(human_only_solution(problem))  # the answer of last resort: it always fits
+    search.offer(repaired(problem, hint) if hint is not None else None)
+    budget = min(HEURISTIC_MOST, HEURISTIC_SHARE * deadline.left())
+    heuristic = heuristic_solution(problem, budget_seconds=budget)
     if options.heuristic_hint:
         search.offer(heuristic)
-    warm = repaired(problem, hint) if hint is not None else None
-    if warm is not None:
-        search.offer(warm)
-    if options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM:
-        search.decompose(clock)
-    if not search.proven and clock.left() > 0:
-        if search.plan is not None:
-            full.add_hint(to_schedule(problem, search.plan), options.symmetry_breaking)
-        full.model.add(full.objective >= math.ceil(search.lower))
-        solver = _solver(clock.left(), options, options.lp_search)
-        code = solver.solve(full.model)
-        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            search.offer(_read(problem, solver, full))
-        if code == cp_model.OPTIMAL:
-            search.lower = search.value
-        elif code in (cp_model.FEASIBLE, cp_model.UNKNOWN):
-            search.lower = max(search.lower, solver.best_objective_bound)
-    search.offer(heuristic)  # the answer of last resort: it always fits
+    try:
+        layout = Layout.of(problem)
+        full = FullModel(problem, options, layout, deadline)
+        if options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM:
+            search.decompose(full, layout)
+        if not search.proven:
+            search.full_search(full)
+    except OutOfTime:
+        pass
+    search.offer(heuristic)
     assert search.plan is not None
     status = Status.OPTIMAL if search.proven else Status.FEASIBLE
     bound = problem.weights.objective_bound(min(search.lower, search.value))
