@@ -18,7 +18,6 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
-    SerializationInfo,
     SerializerFunctionWrapHandler,
     ValidationError,
     field_serializer,
@@ -121,9 +120,7 @@ class KitObject(BaseModel):
         return _compact_number(value)
 
     @model_serializer(mode="wrap")
-    def _compact(
-        self, handler: SerializerFunctionWrapHandler, info: SerializationInfo
-    ) -> dict[str, Any]:
+    def _compact(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
         return _without_unset_rules(handler(self))
 
 
@@ -180,9 +177,7 @@ class Instance(BaseModel):
         return self
 
     @model_serializer(mode="wrap")
-    def _compact(
-        self, handler: SerializerFunctionWrapHandler, info: SerializationInfo
-    ) -> dict[str, Any]:
+    def _compact(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
         return _without_unset_rules(handler(self))
 
     @property

@@ -6,9 +6,9 @@ import random
 
 import pytest
 
-from cokitting.model import Instance, Status
+from cokitting.model import Agent, Instance, Status
 from cokitting.scheduling import check, human_only_plan, solve
-from cokitting.scheduling.generate import random_instance
+from cokitting.scheduling.generate import FAMILIES, Family, family_instance, random_instance
 
 #: A few hundred random kits of 2-9 objects; fewer of the sizes the thesis's MILP is slow on.
 SIZES = {2: 60, 3: 60, 4: 50, 5: 45, 6: 35, 7: 20, 8: 10, 9: 4}
@@ -108,3 +108,50 @@ def test_a_warm_start_keeps_the_optimum(solver: str) -> None:
         warm = solve(instance, solver=solver, hint=stale)
         assert warm.status == Status.OPTIMAL and check(instance, warm).ok
         assert warm.objective == pytest.approx(cold.objective, abs=1e-9)
+
+
+#: Kits of every family for the cross-check with the packing order and pins.
+FAMILY_KITS = 10
+
+
+def family_instances(family: Family) -> list[Instance]:
+    rng = random.Random(f"cross-check {family}")
+    return [
+        family_instance(family, rng, 2 + k % 6, first=k % 2 == 0, alpha=(k % 11) / 10)
+        for k in range(FAMILY_KITS)
+    ]
+
+
+def test_the_family_cross_check_has_orders_pins_and_task_orders() -> None:
+    kits = [i for f in (Family.PACKING, Family.PINNED) for i in family_instances(f)]
+    assert sum(bool(o.before) for i in kits for o in i.objects) >= 5
+    assert {o.agent for i in kits for o in i.objects} >= {Agent.HUMAN, Agent.ROBOT}
+    assert any(i.robot_task_before or i.human_task_before for i in kits)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize("family", FAMILIES)
+def test_backends_agree_on_every_family(family: Family) -> None:
+    for instance in family_instances(family):
+        exact = solve(instance, solver="cpsat", time_limit=30)
+        thesis = solve(instance, solver="milp", time_limit=300)
+        for schedule in (exact, thesis):
+            assert schedule.status == Status.OPTIMAL, instance.to_json()
+            verdict = check(instance, schedule)
+            assert verdict.ok, (verdict.violations, instance.to_json())
+        assert exact.objective == pytest.approx(thesis.objective, abs=1e-6), instance.to_json()
+
+
+def test_a_warm_start_that_breaks_the_packing_order_is_put_in_order(solver: str) -> None:
+    """The plan being replaced knew no order: it is reordered, and the optimum is kept."""
+    rng = random.Random(9)
+    for _ in range(3):
+        ordered = family_instance(Family.PACKING, rng, 6, first=False)
+        free = ordered.model_copy(
+            update={"objects": tuple(o.model_copy(update={"before": ()}) for o in ordered.objects)}
+        )
+        stale = solve(free, solver=solver)
+        warm = solve(ordered, solver=solver, hint=stale)
+        assert warm.status == Status.OPTIMAL and check(ordered, warm).ok
+        assert warm.objective == pytest.approx(solve(ordered, solver=solver).objective, abs=1e-9)

@@ -7,7 +7,13 @@ from typing import Any
 
 import pytest
 
-from cokitting.model import InstanceError, parse_instance, parse_schedule
+from cokitting.model import (
+    InstanceError,
+    order_cycle,
+    parse_instance,
+    parse_schedule,
+    restricted_order,
+)
 
 
 def base() -> dict[str, Any]:
@@ -61,6 +67,32 @@ def test_json_text_round_trips() -> None:
         (lambda d: d.update(objects=[]), "objects"),
         (lambda d: d.update(first=False), "human_remaining, robot_remaining, human_x, robot_x"),
         (lambda d: d["objects"][0].update(x=float("nan")), "objects[0] (id '12').x"),
+        (
+            lambda d: d["objects"][0].update(before=["c"]),
+            "objects[0] (id '12').before: unknown object id 'c'",
+        ),
+        (
+            lambda d: (d["objects"][0].update(before=["b"]), d["objects"][1].update(before=[12])),
+            "the packing order has a cycle: '12' before 'b' before '12'",
+        ),
+        (lambda d: d["objects"][1].update(before=["b"]), "cycle: 'b' before 'b'"),
+        (
+            lambda d: d["objects"][1].update(agent="robot"),
+            "objects[1] (id 'b'): agent: pinned to the robot, which cannot pick it",
+        ),
+        (lambda d: d["objects"][1].update(agent="both"), "objects[1] (id 'b').agent"),
+        (lambda d: d.update(robot_task_before=["b"]), "robot_task_before: only a re-schedule"),
+        (
+            lambda d: d.update(
+                first=False,
+                human_remaining=0,
+                robot_remaining=2,
+                human_x=0,
+                robot_x=1,
+                human_task_before=["z"],
+            ),
+            "human_task_before: unknown object id 'z'",
+        ),
     ],
 )
 def test_bad_instances_name_the_field_and_object(change: Any, expected: str) -> None:
@@ -109,3 +141,22 @@ def test_schedule_json_keeps_the_interface_names() -> None:
         "picks",
     }
     assert dumped["picks"][0] == {"object": "12", "agent": "robot", "start": 0.0, "end": 7.5}
+
+
+def test_the_packing_order_and_pins_round_trip_and_are_left_out_when_unset() -> None:
+    data = base()
+    data["objects"][0].update(before=["b"], agent="human")
+    instance = parse_instance(data)
+    assert instance.objects[0].before == ("b",)
+    assert instance.objects[0].agent == "human"
+    assert parse_instance(instance.to_json()) == instance
+    dumped = json.loads(instance.to_json())
+    assert "before" not in dumped["objects"][1] and "agent" not in dumped["objects"][1]
+    assert "robot_task_before" not in dumped
+
+
+def test_an_order_restricted_to_some_objects_keeps_the_chains_through_the_others() -> None:
+    order = {"a": ("b",), "b": ("c", "d"), "c": (), "d": ("a2",), "a2": ()}
+    assert restricted_order(order, ["a", "c", "a2"]) == {"a": ("c", "a2"), "c": (), "a2": ()}
+    assert order_cycle(order) == []
+    assert order_cycle({**order, "a2": ("b",)}) == ["b", "d", "a2", "b"]

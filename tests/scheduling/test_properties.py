@@ -8,8 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cokitting.model import Agent, Instance, KitObject
-from cokitting.scheduling import check, human_only_plan, solve
-from cokitting.scheduling.generate import random_instance
+from cokitting.scheduling import build_problem, check, human_only_plan, solve
+from cokitting.scheduling.generate import FAMILIES, Family, family_instance, random_instance
+from cokitting.scheduling.heuristic import heuristic_solution
+from cokitting.scheduling.solution import to_schedule
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 sizes = st.integers(min_value=1, max_value=8)
@@ -92,3 +94,25 @@ def test_the_agents_never_cross(seed: int, n: int, first: bool) -> None:
             overlap = robot.start < human.end - 1e-9 and human.start < robot.end - 1e-9
             if overlap:
                 assert instance.object(robot.object).x > instance.object(human.object).x
+
+
+families = st.sampled_from(FAMILIES)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, n=sizes, family=families, first=st.booleans())
+def test_every_family_gets_valid_plans_that_keep_the_order_and_the_pins(
+    seed: int, n: int, family: Family, first: bool
+) -> None:
+    instance = family_instance(family, random.Random(seed), n, first=first)
+    problem = build_problem(instance)
+    plans = {
+        "solve": solve(instance),
+        "heuristic": to_schedule(problem, heuristic_solution(problem)),
+        "human-only": human_only_plan(instance),
+    }
+    for name, schedule in plans.items():
+        verdict = check(instance, schedule)
+        assert verdict.ok, (name, verdict.violations, instance.to_json())
+    assert plans["solve"].objective is not None and plans["heuristic"].objective is not None
+    assert plans["solve"].objective <= plans["heuristic"].objective + 1e-9

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 
 import pytest
 
 from cokitting.examples import example_instance
-from cokitting.model import Agent, Pick, Schedule, Status
+from cokitting.model import Agent, Instance, Pick, Schedule, Status, parse_instance
 from cokitting.scheduling import check, solve
 
 FIRST = example_instance("kit8.json")
@@ -113,3 +114,76 @@ def test_infeasible_is_never_true() -> None:
         solve_seconds=0.0,
     )
     assert any("always feasible" in v for v in check(FIRST, claim).violations)
+
+
+def with_objects(instance: Instance, **changes: dict[str, object]) -> Instance:
+    """The instance with some objects changed (by id), validated again."""
+    data = json.loads(instance.to_json())
+    for o in data["objects"]:
+        o.update(changes.get(o["id"], {}))
+    return parse_instance(data)
+
+
+def test_a_broken_packing_order_is_caught(plan: Schedule) -> None:
+    first, second = plan.picks_of(Agent.HUMAN)[:2]
+    ordered = with_objects(FIRST, **{second.object: {"before": [first.object]}})
+    violations = check(ordered, plan).violations
+    assert any(
+        f"packing order: {first.object!r} starts" in v and f"before {second.object!r}" in v
+        for v in violations
+    ), violations
+    assert check(ordered, solve(ordered)).ok
+
+
+def test_a_broken_pin_is_caught(plan: Schedule) -> None:
+    robot = plan.picks_of(Agent.ROBOT)[0].object
+    pinned = with_objects(FIRST, **{robot: {"agent": "human"}})
+    assert any(
+        f"pin: {robot!r} is pinned to the human" in v for v in check(pinned, plan).violations
+    )
+    answer = solve(pinned)
+    assert check(pinned, answer).ok and answer.pick(robot).agent == Agent.HUMAN
+
+
+def test_a_pick_that_follows_the_pick_under_way_waits_for_it() -> None:
+    plan = solve(REPLAN)
+    early = min(plan.picks, key=lambda p: p.start)
+    assert REPLAN.robot_remaining is not None and early.start < REPLAN.robot_remaining
+    after_robot = REPLAN.model_copy(update={"robot_task_before": (early.object,)})
+    assert any(
+        "before the robot's pick under way ends" in v for v in check(after_robot, plan).violations
+    )
+    answer = solve(after_robot)
+    assert check(after_robot, answer).ok
+    assert answer.pick(early.object).start >= REPLAN.robot_remaining - 1e-9
+
+
+def test_the_human_may_wait_for_the_robot_picks_that_must_come_first() -> None:
+    instance = parse_instance(
+        {
+            "objects": [
+                {
+                    "id": "r",
+                    "x": 1.5,
+                    "human_duration": 9,
+                    "robot_duration": 3,
+                    "strain": 9,
+                    "agent": "robot",
+                    "before": ["h"],
+                },
+                {"id": "h", "x": 0.2, "human_duration": 4, "strain": 1, "robot_can_pick": False},
+            ],
+            "alpha": 0.5,
+            "box_change_time": 2,
+            "first": False,
+            "human_remaining": 0,
+            "robot_remaining": 0,
+            "human_x": 0,
+            "robot_x": 1.6,
+        }
+    )
+    plan = solve(instance)
+    assert plan.status == Status.OPTIMAL and check(instance, plan).ok
+    assert [(p.object, p.start) for p in plan.picks] == [("r", 0.0), ("h", 3.0)]
+    late = mutate(plan, lambda ps: shift(ps, "h", 1.0))
+    assert any("constraint 7" in v for v in check(instance, late).violations)

@@ -157,3 +157,45 @@ def test_a_worker_or_object_the_ergonomic_function_cannot_score_is_refused(
 ) -> None:
     with pytest.raises(StationError, match=re.escape(message)):
         parse_station(default_station_text().replace(old, new, 1), "station.yaml")
+
+
+def with_order(text: str, row: str, before: str) -> str:
+    """The station text with ``before`` added to the object row that starts with ``row``."""
+    assert row in text
+    return text.replace(row, f"{row} before: {before},", 1)
+
+
+def test_the_packing_order_applies_to_every_kit_that_holds_both() -> None:
+    text = default_station_text()
+    text = with_order(text, '{id: "7", x: 0.30,', '["12"]')  # heavy 7 at the bottom...
+    text = with_order(text, '{id: "12", x: 0.50,', '["17"]')  # ...then 12, then 17
+    station = parse_station(text)
+    assert station.objects[6].before == ("12",)
+    [both, skipping, alone] = station.kits_for([("7", "12", "17"), ("7", "17", "3"), ("7", "3")])
+    by_id = {o.id: o for o in both.objects}
+    assert (by_id["7"].before, by_id["12"].before, by_id["17"].before) == (("12",), ("17",), ())
+    # 12 is not in the kit: 7 still comes before 17, through it
+    assert {o.id: o.before for o in skipping.objects} == {"7": ("17",), "17": (), "3": ()}
+    assert all(not o.before for o in alone.objects)
+
+
+@pytest.mark.parametrize(
+    ("before", "message"),
+    [
+        ('["99"]', "objects[6] (id '7').before: unknown object id(s) ['99']"),
+        ('["7"]', "the packing order has a cycle: '7' before '7'"),
+    ],
+)
+def test_a_bad_packing_order_is_refused_by_name(before: str, message: str) -> None:
+    text = with_order(default_station_text(), '{id: "7", x: 0.30,', before)
+    with pytest.raises(StationError) as error:
+        parse_station(text, "station.yaml")
+    assert message in str(error.value)
+
+
+def test_a_cycle_through_several_objects_is_refused() -> None:
+    text = default_station_text()
+    text = with_order(text, '{id: "7", x: 0.30,', '["12"]')
+    text = with_order(text, '{id: "12", x: 0.50,', '["7"]')
+    with pytest.raises(StationError, match="cycle: '7' before '12' before '7'"):
+        parse_station(text)

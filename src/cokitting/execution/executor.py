@@ -10,7 +10,8 @@ is idle and (a) every pick that the plan puts before it and that conflicts with 
 agent, or a crossing pair: robot at ``X_i <=`` human at ``X_j``) has ended; (b) in a first
 schedule, a robot pick of an object in ``L`` waits for the end of the box change; (c) the
 safety interlock: whatever the plan says, no agent starts a pick that would cross the
-other agent's task under way.
+other agent's task under way; (d) the packing order: whatever the plan says, a pick never
+starts before the picks it must follow (``before``) have ended.
 
 Modes: ``human`` (the human changes the box, then picks everything), ``offline`` (one plan
 per kit, ``F = 1``), ``online`` (as offline, plus a re-plan of the objects not yet started,
@@ -48,7 +49,7 @@ from cokitting.execution.records import (
     PlanRecord,
     Recorder,
 )
-from cokitting.model import Agent, Instance, KitObject, Pick, Schedule
+from cokitting.model import Agent, Instance, KitObject, Pick, Schedule, remaining_objects
 from cokitting.scheduling import DEFAULT_TIME_LIMIT, build_problem, human_only_plan, solve
 
 #: Decides a plan for an instance; the second argument is the previous plan, as a hint.
@@ -104,6 +105,9 @@ class Kit:
         ids = [o.id for o in self.objects]
         if len(set(ids)) != len(ids):
             raise ValueError(f"a kit holds each object once, got {ids}")
+        outside = sorted({i for o in self.objects for i in o.before} - set(ids))
+        if outside:
+            raise ValueError(f"the packing order names objects not in the kit: {outside}")
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -414,6 +418,8 @@ class Executor:
             and self._box_change_end is None
         ):
             return False  # rule (b)
+        if any(pick.object in o.before and o.id not in self._ended for o in self._objects.values()):
+            return False  # rule (d)
         x = self._objects[pick.object].x
         if pick.agent == Agent.ROBOT:
             other_task = self._human
@@ -461,7 +467,8 @@ class Executor:
     def _replan(self, t: float, cause: Cause) -> None:
         """Plan the objects not yet started, from the agents' current state (F = 0)."""
         kit = self.kits[self._kit]
-        objects = tuple(o for o in kit.objects if o.id in self._pending)
+        pending = [o.id for o in kit.objects if o.id in self._pending]
+        objects = remaining_objects(kit.objects, pending)
         t_rem_h = self._human_remaining(t)
         robot = self._robot
         t_rem_r = 0.0 if robot is None else ceil_ms(max(robot.start + robot.nominal - t, 0.0))
@@ -478,9 +485,18 @@ class Executor:
             robot_remaining=t_rem_r,
             human_x=self._human_x,
             robot_x=robot_x,
+            human_task_before=self._task_before(self._human, kit, pending),
+            robot_task_before=self._task_before(robot, kit, pending),
         )
         human_task_end = None if self._human is None else t + t_rem_h
         self._make_plan(t, cause, instance, self._hint(t), human_task_end)
+
+    @staticmethod
+    def _task_before(task: _Task | None, kit: Kit, pending: list[str]) -> tuple[str, ...]:
+        """The objects not started that the packing order puts after the pick under way."""
+        if task is None or task.object is None:
+            return ()
+        return remaining_objects(kit.objects, [task.object, *pending])[0].before
 
     def _human_remaining(self, t: float) -> float:
         task = self._human

@@ -12,11 +12,19 @@ from collections.abc import Callable, Sequence
 from typing import Any, Literal, Self
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from cokitting.ergonomics import ergonomic_function
 from cokitting.execution import Distribution, DurationModel, HumanRemaining, Kit, Mode, Settings
-from cokitting.model import KitObject, ObjectId
+from cokitting.model import KitObject, ObjectId, order_cycle, remaining_objects
 
 #: ``strain(worker_height_cm, object_height_cm, load_kg)``: the REBA score of one pick.
 StrainFunction = Callable[[float, float, float], float]
@@ -69,6 +77,7 @@ class RackObject(BaseModel):
     robot_duration: float | None = Field(default=None, gt=0)
     robot_can_pick: bool = True
     strain: float | None = Field(default=None, ge=0)  # a measured score; else the function's
+    before: tuple[ObjectId, ...] = ()  # the packing order, in every kit that holds both
     note: str = ""
 
     @field_validator("x", "height", "weight", "human_duration", "robot_duration", "strain")
@@ -81,6 +90,13 @@ class RackObject(BaseModel):
         if self.robot_can_pick and self.robot_duration is None:
             raise ValueError("robot_duration is required when robot_can_pick is true")
         return self
+
+    @model_serializer(mode="wrap")
+    def _compact(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        data: dict[str, Any] = handler(self)
+        if not data.get("before", True):
+            del data["before"]  # no packing order: the file as it was
+        return data
 
 
 class Rack(BaseModel):
@@ -184,6 +200,17 @@ class Station(BaseModel):
                     f"objects[{k}] (id {obj.id!r}).x: {obj.x:g} is beyond the rack's "
                     f"length {self.rack.length:g}"
                 )
+        for k, obj in enumerate(self.objects):
+            unknown = [i for i in obj.before if i not in seen]
+            if unknown:
+                raise ValueError(
+                    f"objects[{k}] (id {obj.id!r}).before: unknown object id(s) {unknown}"
+                )
+        cycle = order_cycle({o.id: o.before for o in self.objects})
+        if cycle:
+            raise ValueError(
+                f"objects: the packing order has a cycle: {' before '.join(map(repr, cycle))}"
+            )
         if self.kits.orders is not None:
             for k, order in enumerate(self.kits.orders):
                 if not order:
@@ -244,6 +271,7 @@ class Station(BaseModel):
                 robot_duration=o.robot_duration if o.robot_can_pick else None,
                 strain=strains[o.id],
                 robot_can_pick=o.robot_can_pick,
+                before=o.before,
             )
             for o in self.objects
         }
@@ -285,8 +313,8 @@ class Station(BaseModel):
     def kits_for(
         self, orders: list[tuple[str, ...]], strain: StrainFunction | None = None
     ) -> list[Kit]:
-        objects = self.kit_objects(strain)
-        return [Kit(tuple(objects[i] for i in order)) for order in orders]
+        objects = list(self.kit_objects(strain).values())
+        return [Kit(remaining_objects(objects, order)) for order in orders]
 
     def settings(self, mode: Mode, human_remaining: HumanRemaining | None = None) -> Settings:
         """The executor's settings; the robot waits at the rack's right end."""
