@@ -8,6 +8,7 @@ from enum import StrEnum
 
 from cokitting.model import Instance, Schedule
 from cokitting.scheduling.baseline import human_only
+from cokitting.scheduling.cpsat import solve_cpsat
 from cokitting.scheduling.deadline import Deadline
 from cokitting.scheduling.problem import Problem, build_problem
 from cokitting.scheduling.solution import Solution, to_schedule
@@ -40,8 +41,6 @@ def backend(solver: SolverName | str) -> Backend:
         from cokitting.scheduling.milp import solve_milp  # noqa: PLC0415 (HiGHS on demand)
 
         return solve_milp
-    from cokitting.scheduling.cpsat import solve_cpsat  # noqa: PLC0415
-
     return solve_cpsat
 
 

@@ -9,6 +9,8 @@ after the human's last pick.
 
 from __future__ import annotations
 
+import heapq
+
 from cokitting.model import Schedule, Status
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, duration, to_schedule
@@ -21,20 +23,25 @@ def human_only_solution(problem: Problem) -> Solution:
     feeds_human = _feeds(problem, human)
     starts = [0.0] * problem.n
     ends = [0.0] * problem.n
-    waiting = [len(p) for p in problem.predecessors]
-    left = set(problem.objects)
-    clock = 0.0
-    while left:
-        ready = [i for i in left if not waiting[i]]
+    waiting = [len(p) for p in problem.predecessors] if problem.precedence else [0] * problem.n
+
+    def key(i: int) -> tuple[bool, bool, bool, int]:
         # the human's next pick; else a robot pick the human waits for; else any.
-        i = min(ready, key=lambda i: (i not in human, i not in feeds_human, i in problem.I_h, i))
+        return (i not in human, i not in feeds_human, i in problem.I_h, i)
+
+    ready = [key(i) for i in problem.objects if not waiting[i]]
+    heapq.heapify(ready)
+    clock = 0.0
+    while ready:
+        i = heapq.heappop(ready)[-1]
         release = problem.human_release[i] if i in human else problem.robot_release[i]
         start = max(clock, release, *(ends[a] for a in problem.predecessors[i]))
         starts[i], ends[i] = start, start + duration(problem, i, i in human)
         clock = ends[i]
-        left.remove(i)
         for j in problem.successors[i]:
             waiting[j] -= 1
+            if not waiting[j]:
+                heapq.heappush(ready, key(j))
     return Solution(status=Status.FEASIBLE, human=human, starts=tuple(starts))
 
 

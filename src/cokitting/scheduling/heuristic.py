@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import bisect
 import heapq
+import math
 import time
 from dataclasses import dataclass
 
@@ -32,10 +33,12 @@ class _Plan:
     starts: tuple[float, ...]
 
 
-def decode(problem: Problem, human_order: list[int], robot: frozenset[int]) -> _Plan | None:
-    """The plan of an assignment, or None if it overruns T_max or makes the human wait
-    longer than constraint 7 allows."""
-    placed = _Placement(problem)
+def decode(
+    problem: Problem, human_order: list[int], robot: frozenset[int], stop: float = math.inf
+) -> _Plan | None:
+    """The plan of an assignment, or None if it overruns T_max, makes the human wait longer
+    than constraint 7 allows, or is not done by ``stop`` (a ``time.perf_counter`` time)."""
+    placed = Placement(problem)
     for j in human_order:
         if problem.precedence:
             for a in _robot_ancestors(problem, j, robot, placed.ends):
@@ -54,10 +57,17 @@ def decode(problem: Problem, human_order: list[int], robot: frozenset[int]) -> _
     heapq.heapify(heap)
     while heap:
         end, key, i = heapq.heappop(heap)
+        # The robot cannot end it before its clock plus the pick: a cheap first look.
+        least = max(end, placed.robot_end + problem.robot_duration[i])
+        if heap and least > heap[0][0]:
+            heapq.heappush(heap, (least, key, i))
+            continue
         fresh = placed.robot_end_of(i)
         if fresh > end:
             heapq.heappush(heap, (fresh, key, i))
             continue
+        if time.perf_counter() >= stop:
+            return None
         placed.robot(i)
         for j in problem.successors[i]:
             if j in waiting:
@@ -101,7 +111,7 @@ class _Busy:
         return start
 
 
-class _Placement:
+class Placement:
     """Picks placed one by one, each agent's in its order, each as early as the releases,
     the packing order and the other agent's picks it would cross allow."""
 
@@ -170,9 +180,11 @@ class _Decoder:
             problem.topological(lambda j: (j in problem.I_h, -problem.x[j])),
         ]
 
-    def best(self, human: frozenset[int]) -> _Plan | None:
+    def best(self, human: frozenset[int], stop: float = math.inf) -> _Plan | None:
         robot = frozenset(self.problem.objects) - human
-        plans = [decode(self.problem, [j for j in o if j in human], robot) for o in self.orders]
+        plans = [
+            decode(self.problem, [j for j in o if j in human], robot, stop) for o in self.orders
+        ]
         feasible = [p for p in plans if p is not None]
         return min(feasible, key=lambda p: p.objective, default=None)
 
@@ -185,12 +197,14 @@ def decoded(problem: Problem, human: frozenset[int]) -> Solution:
     return Solution(status=Status.FEASIBLE, human=plan.human, starts=plan.starts)
 
 
-def heuristic_solution(problem: Problem, budget_seconds: float = 0.05) -> Solution:
+def heuristic_solution(
+    problem: Problem, budget_seconds: float = 0.05, baseline: Solution | None = None
+) -> Solution:
     """A good feasible plan, found within about ``budget_seconds`` (the human-only plan,
-    at least, whatever the budget)."""
+    ``baseline`` if given, at least, whatever the budget)."""
     deadline = time.perf_counter() + budget_seconds
     decoder = _Decoder(problem)
-    baseline = human_only_solution(problem)
+    baseline = human_only_solution(problem) if baseline is None else baseline
     best = _Plan(plan_objective(problem, baseline), baseline.human, baseline.starts)
     must_human = frozenset(i for i in problem.objects if not problem.may_take(i, False))
     must_robot = frozenset(i for i in problem.objects if not problem.may_take(i, True))
@@ -198,7 +212,7 @@ def heuristic_solution(problem: Problem, budget_seconds: float = 0.05) -> Soluti
         if time.perf_counter() >= deadline:
             break
         human = frozenset(i for i in problem.objects if problem.x[i] < line) | must_human
-        plan = decoder.best(human - must_robot)
+        plan = decoder.best(human - must_robot, deadline)
         if plan is not None and plan.objective < best.objective:
             best = plan
     improved = True
@@ -206,7 +220,7 @@ def heuristic_solution(problem: Problem, budget_seconds: float = 0.05) -> Soluti
     while improved and time.perf_counter() < deadline:
         improved = False
         for i in movable:
-            plan = decoder.best(best.human ^ {i})
+            plan = decoder.best(best.human ^ {i}, deadline)
             if plan is not None and plan.objective < best.objective - 1e-12:
                 best, improved = plan, True
             if time.perf_counter() >= deadline:

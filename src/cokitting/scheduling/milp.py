@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import os
 from collections.abc import Iterator
+from typing import Any
 
 import highspy
 import numpy as np
@@ -74,7 +75,13 @@ class _Milp:
         big_m = p.t_max + max(*dh, *dr) + 1.0
         self.H = [h.addBinary() for _ in K]
         self.t = [h.addVariable(0.0, p.t_max) for _ in K]
-        J = self.J = {(i, j): h.addBinary() for i in K for j in K if i != j}
+        J: dict[tuple[int, int], highspy.highs_var] = {}
+        for i in K:
+            deadline.check()
+            pairs = [(i, j) for j in K if j != i]
+            if pairs:
+                J.update(h.addBinaries(pairs))
+        self.J = J
         T = self.T = h.addVariable(0.0, p.t_max)  # T_K <= T_max
         G = self.G = h.addVariable(0.0, inf)
         n = self.n = h.addBinary()
@@ -89,8 +96,8 @@ class _Milp:
                 h.addConstr(H[i] == 1)
             elif not p.may_take(i, True):
                 h.addConstr(H[i] == 0)
-        deadline.check()
         for i, j in p.R:  # 2) no crossing
+            deadline.check()
             row(t[i] - t[j] - M * H[i] + M * H[j] + M * J[i, j], 2 * M - dr[i])
             row(-t[i] + t[j] - M * H[i] + M * H[j] - M * J[i, j], M - dh[j])
         for i in K:  # 3) one pick at a time
@@ -98,6 +105,7 @@ class _Milp:
             for j in K:
                 if i == j:
                     continue
+                deadline.check()
                 row(-t[j] + t[i] + M * H[i] + M * H[j] + M * J[i, j], 3 * M - dh[i])
                 row(t[j] - t[i] + M * H[i] + M * H[j] - M * J[i, j], 2 * M - dh[j])
                 if p.pickable[i] and p.pickable[j]:
@@ -191,6 +199,15 @@ def solve_milp(
         milp.start_from(start)
     highs = milp.highs
     highs.setOptionValue("time_limit", max(deadline.left() - SOLVER_MARGIN, 0.001))
+    stop = Deadline(deadline.end - SOLVER_MARGIN)
+
+    def interrupt(event: Any) -> None:  # a highspy.cb.HighsCallbackEvent
+        if stop.passed:  # HiGHS checks its own limit too seldom (presolve, cuts)
+            event.interrupt()
+
+    highs.cbSimplexInterrupt += interrupt
+    highs.cbIpmInterrupt += interrupt
+    highs.cbMipInterrupt += interrupt
     highs.run()
     model_status = highs.getModelStatus()
     info = highs.getInfo()

@@ -33,30 +33,58 @@ def duration(problem: Problem, i: int, human: bool) -> float:
     return problem.human_duration[i] if human else problem.robot_duration[i]
 
 
-def _conflicts(problem: Problem, human: frozenset[int], a: int, b: int) -> bool:
-    """Whether picks ``a`` and ``b`` may not overlap in time: same agent, or crossing."""
-    if (a in human) == (b in human):
-        return True
-    robot, person = (b, a) if a in human else (a, b)
-    return problem.x[robot] <= problem.x[person]
+class _PrefixMax:
+    """The largest value put at any of the first k places (a Fenwick tree): O(log n)."""
+
+    def __init__(self, size: int) -> None:
+        self.tree = [0.0] * (size + 1)
+
+    def put(self, place: int, value: float) -> None:
+        k = place + 1
+        while k < len(self.tree):
+            self.tree[k] = max(self.tree[k], value)
+            k += k & -k
+
+    def most(self, places: int) -> float:
+        """The largest value at places 0 .. places - 1 (0 if none)."""
+        best, k = 0.0, places
+        while k > 0:
+            best = max(best, self.tree[k])
+            k -= k & -k
+        return best
 
 
 def left_shift(problem: Problem, human: frozenset[int], starts: Sequence[float]) -> list[float]:
-    """The earliest start times that keep the solver's order of every conflicting pair and
-    the packing order (a plan that breaks it is first reordered, earliest start first)."""
+    """The earliest start times that keep the solver's order of every conflicting pair (same
+    agent, or a robot pick at ``x_i <=`` a human pick's ``x_j``) and the packing order (a
+    plan that breaks it is first reordered, earliest start first)."""
     order = problem.topological(lambda i: (starts[i],))
+    positions = sorted(set(problem.x))
+    place = {x: k for k, x in enumerate(positions)}
+    # The robot's ends by position, and the human's by position from the right.
+    robot_ends, human_ends = _PrefixMax(len(positions)), _PrefixMax(len(positions))
+    last_end = {True: 0.0, False: 0.0}  # each agent's latest end so far
     shifted = [0.0] * problem.n
     ends = [0.0] * problem.n
-    for k, b in enumerate(order):
+    for b in order:
         is_human = b in human
-        earliest = problem.human_release[b] if is_human else problem.robot_release[b]
-        for a in order[:k]:
-            if ends[a] > earliest and _conflicts(problem, human, a, b):
-                earliest = ends[a]
+        k = place[problem.x[b]]
+        if is_human:  # after the robot's earlier picks at x <= x_b
+            crossing = robot_ends.most(k + 1)
+            earliest = problem.human_release[b]
+        else:  # after the human's earlier picks at x >= x_b
+            crossing = human_ends.most(len(positions) - k)
+            earliest = problem.robot_release[b]
+        earliest = max(earliest, crossing, last_end[is_human])
         for a in problem.predecessors[b]:
             earliest = max(earliest, ends[a])
         shifted[b] = earliest
         ends[b] = earliest + duration(problem, b, is_human)
+        last_end[is_human] = max(last_end[is_human], ends[b])
+        if is_human:
+            human_ends.put(len(positions) - 1 - k, ends[b])
+        else:
+            robot_ends.put(k, ends[b])
     return shifted
 
 

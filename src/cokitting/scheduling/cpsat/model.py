@@ -45,6 +45,7 @@ class CpSatOptions:
     lp_search: bool = True  # branch on the LP relaxation, which is tight here
     symmetry_breaking: bool = True  # identical objects are taken in a fixed order
     heuristic_hint: bool = True  # start from the heuristic's plan when no hint is given
+    local_search: bool = True  # polish the first plan by moving single picks
     decomposition: bool = True  # first solve the assignment master, then sequence it
     workers: int = 1
 
@@ -125,8 +126,9 @@ class Layout:
     chains: list[list[int]]
 
     @classmethod
-    def of(cls, problem: Problem) -> Layout:
-        return cls(windows(problem), position_cliques(problem), order_chains(problem))
+    def of(cls, problem: Problem, deadline: Deadline | None = None) -> Layout:
+        """The layout of ``problem``; raises `OutOfTime` if ``deadline`` passes meanwhile."""
+        return cls(windows(problem), position_cliques(problem, deadline), order_chains(problem))
 
 
 def add_assignment_rules(
@@ -194,9 +196,11 @@ class Clique:
     human: tuple[int, ...]
 
 
-def position_cliques(problem: Problem) -> list[Clique]:
+def position_cliques(problem: Problem, deadline: Deadline | None = None) -> list[Clique]:
     cliques = []
     for p in sorted(set(problem.x)):
+        if deadline is not None:
+            deadline.check()
         robot = tuple(
             i for i in problem.objects if problem.may_take(i, False) and problem.x[i] <= p
         )
@@ -371,8 +375,11 @@ class FullModel:
             )
             m_ = self._any([i for i in K if i not in problem.I_h], [])
             latest_end = load + grid.ticks(problem.t_rem_h) * m_ + grid.ticks(problem.t_rem_r) * n
+        most = sum(grid.ticks(v) for v in (problem.t_max, problem.t_rem_h, problem.t_rem_r))
+        human_end = m.new_int_var(0, most + grid.ticks(problem.box_change), "human_end")
+        m.add(human_end == latest_end)  # one sum, not one per object
         for i in K:
-            m.add(self.human_start[i] + dh[i] <= latest_end).only_enforce_if(self.human[i])
+            m.add(self.human_start[i] + dh[i] <= human_end).only_enforce_if(self.human[i])
 
         # Constraint 8: the makespan; constraint 9: the strain, in the objective.
         self.makespan = m.new_int_var(0, grid.ticks(problem.t_max), "makespan")

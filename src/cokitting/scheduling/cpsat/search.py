@@ -32,6 +32,7 @@ from cokitting.scheduling.cpsat.model import (
 )
 from cokitting.scheduling.deadline import Deadline, OutOfTime
 from cokitting.scheduling.heuristic import decoded, heuristic_solution
+from cokitting.scheduling.local_search import improved
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, duration, repaired, to_schedule
 
@@ -40,9 +41,13 @@ DECOMPOSITION_ROUNDS = 6
 DECOMPOSITION_SHARE = 0.8
 #: Below this many objects the full search alone is as fast (benchmarks/scheduler.py).
 DECOMPOSITION_FROM = 10
-#: The heuristic's share of the time limit, and its most.
+#: The most of the decomposition's time left that sequencing one assignment may take: a
+#: sequencing that does not meet the master's bound can be slow to prove.
+SEQUENCING_SHARE = 0.3
+#: The heuristic's share of the time limit, and its most; the local search's share.
 HEURISTIC_SHARE = 0.1
 HEURISTIC_MOST = 0.05
+LOCAL_SEARCH_SHARE = 0.2
 #: Time kept back from every solver call for reading its answer (seconds; measured in
 #: benchmarks/scheduler.py), and the least time worth starting a call with.
 SOLVER_MARGIN = 0.005
@@ -131,7 +136,8 @@ class _Search:
             self.lower = max(self.lower, min(bound, explored))
             if self.proven:
                 return
-            explored = min(explored, self._sequence(full, human, bound, stop))
+            cap = stop.sooner(SEQUENCING_SHARE * stop.left())
+            explored = min(explored, self._sequence(full, human, bound, cap))
             if code != cp_model.OPTIMAL:  # out of time in the master
                 return
             master.exclude(human)
@@ -189,14 +195,18 @@ def solve_cpsat(
     for a given input and options when it proves the optimum in time."""
     deadline = time_limit if isinstance(time_limit, Deadline) else Deadline.after(time_limit)
     search = _Search(problem, options, deadline)
-    search.offer(human_only_solution(problem))  # the answer of last resort: it always fits
+    baseline = human_only_solution(problem)  # the answer of last resort: it always fits
+    search.offer(baseline)
     search.offer(repaired(problem, hint) if hint is not None else None)
     budget = min(HEURISTIC_MOST, HEURISTIC_SHARE * deadline.left())
-    heuristic = heuristic_solution(problem, budget_seconds=budget)
+    heuristic = heuristic_solution(problem, budget, baseline)
     if options.heuristic_hint:
         search.offer(heuristic)
+    if options.local_search and search.plan is not None:
+        polish = deadline.sooner(LOCAL_SEARCH_SHARE * deadline.left())
+        search.offer(improved(problem, search.plan, polish))
     try:
-        layout = Layout.of(problem)
+        layout = Layout.of(problem, deadline)
         full = FullModel(problem, options, layout, deadline)
         if options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM:
             search.decompose(full, layout)

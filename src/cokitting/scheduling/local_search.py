@@ -1,0 +1,171 @@
+"""A local search that polishes a plan before (and while) the exact search runs.
+
+A plan is two sequences, the human's picks and the robot's, in order. Placing them is
+quick: the human picks back to back, each robot pick goes into the first gap after the
+robot's previous pick that crosses no human pick (`Placement`). So the search moves one
+pick at a time (to another place in its agent's sequence, to the other agent's, or
+swaps two picks between the agents) and keeps the first move that improves f, until no
+move does or the deadline passes. Moves are tried in a shuffled order from a fixed seed:
+the same input gives the same plan, when the search ends before the deadline.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import cached_property
+
+from cokitting.model import Status
+from cokitting.scheduling.deadline import Deadline
+from cokitting.scheduling.heuristic import Placement
+from cokitting.scheduling.problem import Problem
+from cokitting.scheduling.solution import Solution
+
+#: The seed of the order in which moves are tried.
+SEED = 0
+
+
+@dataclass(frozen=True)
+class _Sequences:
+    """A plan as the local search sees it, with its objective."""
+
+    human: tuple[int, ...]
+    robot: tuple[int, ...]
+    objective: float
+    starts: tuple[float, ...]
+
+
+class _Sequencer:
+    """Places two sequences of picks; knows which picks the packing order puts first."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+
+    @cached_property
+    def ancestors(self) -> tuple[frozenset[int], ...]:
+        """Every object the packing order puts before each object, directly or not."""
+        p = self.problem
+        result: list[frozenset[int]] = [frozenset()] * p.n
+        for i in sorted(p.objects, key=p.rank.__getitem__):
+            result[i] = frozenset(p.predecessors[i]).union(*(result[a] for a in p.predecessors[i]))
+        return tuple(result)
+
+    def place(self, human: tuple[int, ...], robot: tuple[int, ...]) -> _Sequences | None:
+        """The plan of the two sequences, or None if it breaks a rule (the packing order,
+        T_max, or the human's waiting that constraint 7 allows)."""
+        p = self.problem
+        placed = Placement(p)
+        ordered = bool(p.precedence)
+        next_robot = 0
+
+        def robot_pick() -> bool:
+            nonlocal next_robot
+            i = robot[next_robot]
+            if ordered and any(a not in placed.ends for a in p.predecessors[i]):
+                return False
+            placed.robot(i)
+            next_robot += 1
+            return True
+
+        for j in human:
+            if ordered:
+                for a in self.ancestors[j]:
+                    while a not in placed.ends:
+                        if next_robot == len(robot) or not robot_pick():
+                            return None
+                if any(a not in placed.ends for a in p.predecessors[j]):
+                    return None
+            placed.human(j)
+        while next_robot < len(robot):
+            if not robot_pick():
+                return None
+        makespan = max(placed.ends.values(), default=0.0)
+        if makespan > p.t_max + 1e-9:
+            return None
+        if placed.human_end > p.continuity_bound(frozenset(human)) + 1e-9:
+            return None
+        strain = sum(p.strain[j] for j in human)
+        starts = tuple(placed.starts[i] for i in p.objects)
+        return _Sequences(human, robot, p.objective(makespan, strain), starts)
+
+
+class _Moves:
+    """Every move of one pick of a plan: within its agent's sequence, to the other agent's,
+    or a swap; numbered, so that they can be walked in a shuffled order without listing
+    them (a kit of 200 objects has some 200 000)."""
+
+    def __init__(self, problem: Problem, plan: _Sequences) -> None:
+        self.plan = plan
+        h, r = len(plan.human), len(plan.robot)
+        self.to_robot = [a for a in range(h) if problem.may_take(plan.human[a], False)]
+        self.to_human = [a for a in range(r) if problem.may_take(plan.robot[a], True)]
+        self.kinds = [
+            ("human", h * (h - 1)),
+            ("robot", r * (r - 1)),
+            ("to_robot", len(self.to_robot) * (r + 1)),
+            ("to_human", len(self.to_human) * (h + 1)),
+            ("swap", len(self.to_human) * len(self.to_robot)),
+        ]
+        self.count = sum(size for _, size in self.kinds)
+
+    def shuffled(self, rng: random.Random) -> Iterator[tuple[tuple[int, ...], tuple[int, ...]]]:
+        """The sequences after each move, in an order drawn from ``rng``: an affine walk
+        ``start + k * step`` modulo the number of moves, ``step`` prime to it."""
+        if not self.count:
+            return
+        start, step = rng.randrange(self.count), rng.randrange(1, self.count + 1)
+        while math.gcd(step, self.count) != 1:
+            step += 1
+        for k in range(self.count):
+            yield self._apply((start + k * step) % self.count)
+
+    def _apply(self, number: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        human, robot = list(self.plan.human), list(self.plan.robot)
+        h, r = len(human), len(robot)
+        for kind, size in self.kinds:
+            if number >= size:
+                number -= size
+                continue
+            if kind == "human":
+                a, b = divmod(number, h - 1)
+                human.insert(b + (b >= a), human.pop(a))
+            elif kind == "robot":
+                a, b = divmod(number, r - 1)
+                robot.insert(b + (b >= a), robot.pop(a))
+            elif kind == "to_robot":
+                a, b = divmod(number, r + 1)
+                robot.insert(b, human.pop(self.to_robot[a]))
+            elif kind == "to_human":
+                a, b = divmod(number, h + 1)
+                human.insert(b, robot.pop(self.to_human[a]))
+            else:  # swap a robot pick and a human pick
+                a, b = divmod(number, len(self.to_robot))
+                x, y = self.to_human[a], self.to_robot[b]
+                robot[x], human[y] = human[y], robot[x]
+            break
+        return tuple(human), tuple(robot)
+
+
+def improved(problem: Problem, plan: Solution, deadline: Deadline) -> Solution:
+    """``plan`` made better by single moves until none helps or the deadline passes."""
+    sequencer = _Sequencer(problem)
+    order = sorted(problem.objects, key=lambda i: plan.starts[i])
+    best = sequencer.place(
+        tuple(i for i in order if i in plan.human), tuple(i for i in order if i not in plan.human)
+    )
+    if best is None:
+        return plan
+    rng = random.Random(SEED)
+    while not deadline.passed:
+        for human, robot in _Moves(problem, best).shuffled(rng):
+            if deadline.passed:
+                break
+            candidate = sequencer.place(human, robot)
+            if candidate is not None and candidate.objective < best.objective - 1e-12:
+                best = candidate
+                break
+        else:
+            break  # no move helps: a local optimum
+    return Solution(Status.FEASIBLE, frozenset(best.human), best.starts)
