@@ -1,29 +1,44 @@
 """Scheduler benchmark: solve latency per kit size and backend, large kits, what each
-technique buys, and warm-started re-plans inside a simulated online run.
+technique buys, warm-started re-plans inside a simulated online run, and, per kit family
+(`cokitting.scheduling.generate`): proof times, time limits kept, and the plan's quality
+when the time runs out.
 
 Every figure is one complete `solve()` call, end to end: building the problem and the
-model, solving, reading the result. Prints Markdown tables (the README copies them).
+model, solving, reading the result. Prints Markdown tables with the machine's load; a
+figure that depends on the time limit also says how much CPU the solve got.
 
-    python benchmarks/scheduler.py                 # everything (about 40 minutes)
+    python benchmarks/scheduler.py                 # everything (some hours)
     python benchmarks/scheduler.py --only latency  # one section
     python benchmarks/scheduler.py --quick         # a smoke run with few instances
+
+The quality figures compare against reference plans cached in
+``benchmarks/scheduler_references.json``: each kit's best plan of a long CP-SAT run
+(`REFERENCE_SECONDS`, 2 workers, the default options; status ``optimal`` when proven), or a
+better plan any later run found. ``--only references`` fills the cache; the other
+sections compute what is missing.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
+import math
+import os
 import random
 import statistics
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from functools import partial
+from pathlib import Path
 
 from cokitting.execution import Mode, SolverPlanner
 from cokitting.model import Instance, Schedule, Status
 from cokitting.scheduling import build_problem, solve
 from cokitting.scheduling.cpsat import CpSatOptions, solve_cpsat
-from cokitting.scheduling.generate import random_instance
+from cokitting.scheduling.deadline import Deadline
+from cokitting.scheduling.generate import FAMILIES, Family, family_instance, random_instance
 from cokitting.scheduling.problem import TimeGrid
 from cokitting.scheduling.solution import to_schedule
 from cokitting.simulation.run import cell_for, simulate
@@ -226,12 +241,245 @@ class TimedPlanner:
         return schedule
 
 
-SECTIONS = ("latency", "large", "ablation", "warm")
+# ---- kit families: proof times, time limits kept, quality when the time runs out -------
+
+#: The long run that makes a reference plan (2 workers, the default options).
+REFERENCE_SECONDS = 30.0
+REFERENCES = Path(__file__).with_name("scheduler_references.json")
+#: Kit sizes and time limits of the quality targets (issue 10).
+ANYTIME = ((20, 0.5), (40, 1.0))
+
+
+def load() -> str:
+    return f"load {os.getloadavg()[0]:.2f}"
+
+
+def family_kits(family: Family, n: int, count: int) -> list[Instance]:
+    """``count`` kits of ``family``, the same on every run."""
+    rng = random.Random(f"{family}/{n}")
+    return [family_instance(family, rng, n) for _ in range(count)]
+
+
+class References:
+    """The best known plan of each kit, kept in a file (``path``) so that reruns are cheap."""
+
+    def __init__(self, path: Path | None = REFERENCES, seconds: float = REFERENCE_SECONDS) -> None:
+        self.path, self.seconds = path, seconds
+        self.kits: dict[str, dict[str, object]] = (
+            json.loads(path.read_text(encoding="utf-8"))["kits"]
+            if path is not None and path.exists()
+            else {}
+        )
+
+    @staticmethod
+    def key(instance: Instance) -> str:
+        return hashlib.sha256(instance.to_json().encode()).hexdigest()[:16]
+
+    def best(self, instance: Instance) -> float:
+        """The kit's best known objective, made by a long run if there is none yet."""
+        key = self.key(instance)
+        if key not in self.kits:
+            started = time.perf_counter()
+            problem = build_problem(instance)
+            solution = solve_cpsat(problem, self.seconds, options=CpSatOptions(workers=2))
+            schedule = to_schedule(problem, solution)
+            assert schedule.objective is not None
+            self.kits[key] = {
+                "objective": schedule.objective,
+                "status": str(schedule.status),
+                "bound": schedule.bound,
+                "made": f"cpsat, 2 workers, {self.seconds:g} s limit, "
+                f"{time.perf_counter() - started:.1f} s, {load()}",
+            }
+            self.save()
+        return float(self.kits[key]["objective"])  # type: ignore[arg-type]
+
+    def offer(self, instance: Instance, objective: float) -> None:
+        """Keep a better plan than the reference, found by any run."""
+        key = self.key(instance)
+        if objective < self.best(instance) - 1e-12:
+            self.kits[key] |= {"objective": objective, "status": "best known"}
+            self.save()
+
+    def save(self) -> None:
+        if self.path is None:
+            return
+        about = (
+            "Best known objective of each benchmark kit (key: sha256 of the instance JSON). "
+            f"Made by a {REFERENCE_SECONDS:g} s CP-SAT run with 2 workers (benchmarks/"
+            "scheduler.py, References); 'best known' when a later run found better."
+        )
+        text = json.dumps({"about": about, "kits": self.kits}, indent=1, sort_keys=True)
+        self.path.write_text(text + "\n", encoding="utf-8")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One timed solve: wall and CPU seconds, status, objective."""
+
+    wall: float
+    cpu: float
+    status: Status
+    objective: float
+
+
+def timed_solve(
+    instance: Instance, limit: float, solver: str = "cpsat", options: CpSatOptions | None = None
+) -> Run:
+    """`solve` (or CP-SAT with ``options``), timed from its first step to its answer."""
+    cpu, started = time.process_time(), time.perf_counter()
+    if options is None:
+        schedule = solve(instance, solver=solver, time_limit=limit)
+    else:
+        deadline = Deadline(started + limit)
+        problem = build_problem(instance)
+        schedule = to_schedule(problem, solve_cpsat(problem, deadline, options=options))
+    wall = time.perf_counter() - started
+    assert schedule.objective is not None or not schedule.solved
+    objective = schedule.objective if schedule.objective is not None else math.inf
+    return Run(wall, time.process_time() - cpu, schedule.status, objective)
+
+
+def quantile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, math.ceil(q * (len(ordered) - 1)))]
+
+
+def families(count: int, limit: float) -> None:
+    """Proof times per family: 20-object kits against the 9-object median (issue 10)."""
+    print(f"\n### Proof times per kit family (cpsat, {limit:g} s limit; {load()})\n")
+    print(
+        "| family | 9 objects: median [ms] | 20 objects: median [ms] | p95 [ms] | max [ms] "
+        "| proven | p95 / 9-object median | 20 objects: CPU p95 [ms] |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for family in FAMILIES:
+        small = [timed_solve(k, limit) for k in family_kits(family, 9, count)]
+        big = [timed_solve(k, limit) for k in family_kits(family, 20, count)]
+        base = statistics.median(r.wall for r in small)
+        walls = [r.wall for r in big]
+        print(
+            f"| {family} | {base * 1000:.0f} | {statistics.median(walls) * 1000:.0f} | "
+            f"{quantile(walls, 0.95) * 1000:.0f} | {max(walls) * 1000:.0f} | "
+            f"{sum(r.status == Status.OPTIMAL for r in big)}/{len(big)} | "
+            f"{quantile(walls, 0.95) / base:.0f}x | "
+            f"{quantile([r.cpu for r in big], 0.95) * 1000:.0f} |",
+            flush=True,
+        )
+    print(f"\n({load()} at the end)")
+
+
+def overrun(count: int) -> None:
+    """How far past its time limit `solve` returns, per backend, family and size (issue 10)."""
+    sizes = {"cpsat": (10, 20, 40, 70, 100, 150, 200), "milp": (10, 20, 40, 100)}
+    limits = (0.1, 0.5, 1.0)
+    for solver, kit_sizes in sizes.items():
+        timed_solve(family_kits(Family.THESIS, 5, 1)[0], 1.0, solver)  # the process warmed up
+        print(
+            f"\n### Time limits kept: {solver}, time limits {', '.join(map(str, limits))} s, "
+            f"{count} kits per family, size and limit ({load()})\n"
+        )
+        print("| family | " + " | ".join(f"{n} objects: p99 / max [ms]" for n in kit_sizes) + " |")
+        print("|---|" + "---|" * len(kit_sizes))
+        every: list[float] = []
+        for family in FAMILIES:
+            cells = []
+            for n in kit_sizes:
+                overs = [
+                    timed_solve(kit, limit, solver).wall - limit
+                    for kit in family_kits(family, n, count)
+                    for limit in limits
+                ]
+                every += overs
+                cells.append(f"{quantile(overs, 0.99) * 1000:+.0f} / {max(overs) * 1000:+.0f}")
+            print(f"| {family} | " + " | ".join(cells) + " |", flush=True)
+        print(
+            f"\nAll {len(every)} solves: overrun p99 {quantile(every, 0.99) * 1000:+.0f} ms, "
+            f"max {max(every) * 1000:+.0f} ms ({load()} at the end)."
+        )
+
+
+def anytime(counts: dict[int, int], references: References) -> None:
+    """The plan's distance from the best known when the time runs out (issue 10)."""
+    for n, limit in ANYTIME:
+        print(
+            f"\n### Quality at the time limit: {n}-object kits, {limit:g} s, "
+            f"{counts[n]} kits per family ({load()})\n"
+        )
+        print(
+            "| family | proven | off the best known: p95 | max | mean | "
+            "kits within the target | CPU / wall |"
+        )
+        print("|---|---|---|---|---|---|---|")
+        target = 0.01 if n <= 20 else 0.02
+        for family in FAMILIES:
+            kits = family_kits(family, n, counts[n])
+            offs, runs = [], []
+            for kit in kits:
+                run = timed_solve(kit, limit)
+                references.offer(kit, run.objective)
+                best = references.best(kit)
+                offs.append((run.objective - best) / best)
+                runs.append(run)
+            print(
+                f"| {family} | {sum(r.status == Status.OPTIMAL for r in runs)}/{len(runs)} | "
+                f"{quantile(offs, 0.95):.2%} | {max(offs):.2%} | {statistics.mean(offs):.2%} | "
+                f"{sum(o <= target for o in offs)}/{len(offs)} | "
+                f"{sum(r.cpu for r in runs) / sum(r.wall for r in runs):.2f} |",
+                flush=True,
+            )
+        print(f"\n({load()} at the end; target: within {target:.0%} at p95, 3 % at worst)")
+
+
+def steps(counts: dict[int, int], references: References) -> None:
+    """What each step of the anytime search buys, added one after another (issue 10)."""
+    added: list[tuple[str, dict[str, object]]] = [
+        ("the issue-6 search (heuristic, master rounds checking their bound, full search)", {}),
+        (
+            "+ a local search over the agents' sequences polishes the first plan",
+            {"local_search": True},
+        ),
+        ("+ each master assignment sequenced for its best plan, capped", {"master_plans": True}),
+    ]
+    options: dict[str, object] = {"local_search": False, "master_plans": False}
+    print(f"\n### What each anytime step buys ({load()})\n")
+    print("| kits | search | proven | off the best known: p95 | max | mean |")
+    print("|---|---|---|---|---|---|")
+    for n, limit in ANYTIME:
+        kits = [k for f in FAMILIES for k in family_kits(f, n, counts[n])]
+        current = dict(options)
+        for label, switch in added:
+            current.update(switch)
+            offs, proven = [], 0
+            for kit in kits:
+                run = timed_solve(kit, limit, options=CpSatOptions(**current))  # type: ignore[arg-type]
+                references.offer(kit, run.objective)
+                best = references.best(kit)
+                offs.append((run.objective - best) / best)
+                proven += run.status == Status.OPTIMAL
+            print(
+                f"| {n} objects, {limit:g} s, {len(kits)} kits | {label} | {proven}/{len(kits)} | "
+                f"{quantile(offs, 0.95):.2%} | {max(offs):.2%} | {statistics.mean(offs):.2%} |",
+                flush=True,
+            )
+    print(f"\n({load()} at the end)")
+
+
+def fill_references(counts: dict[int, int], references: References) -> None:
+    kits = [k for n, _ in ANYTIME for f in FAMILIES for k in family_kits(f, n, counts[n])]
+    for k, kit in enumerate(kits):
+        references.best(kit)
+        print(f"\rreferences: {k + 1}/{len(kits)}", end="", flush=True)
+    proven = sum(references.kits[references.key(k)]["status"] == "optimal" for k in kits)
+    print(f"\n{proven}/{len(kits)} references proven optimal")
+
+
+SECTIONS = ("latency", "large", "ablation", "warm", "families", "overrun", "anytime", "steps")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", choices=SECTIONS, action="append")
+    parser.add_argument("--only", choices=(*SECTIONS, "references"), action="append")
     parser.add_argument("--quick", action="store_true", help="few instances, a smoke run")
     parser.add_argument("--count", type=int, default=30, help="instances per size")
     parser.add_argument("--milp-limit", type=float, default=120.0)
@@ -247,6 +495,18 @@ def main() -> None:
         ablation(count)
     if "warm" in sections:
         warm_start(2 if args.quick else 12, 12 if args.quick else 20)
+    counts = {20: 2, 40: 1} if args.quick else {20: 20, 40: 8}
+    references = References(None, 5.0) if args.quick else References()
+    if "references" in sections:
+        fill_references(counts, references)
+    if "families" in sections:
+        families(3 if args.quick else 20, 10.0)
+    if "overrun" in sections:
+        overrun(1 if args.quick else 5)
+    if "anytime" in sections:
+        anytime(counts, references)
+    if "steps" in sections:
+        steps({20: 1, 40: 1} if args.quick else {20: 6, 40: 3}, references)
     print(f"\n(benchmark took {time.perf_counter() - started:.0f} s)")
 
 

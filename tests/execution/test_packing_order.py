@@ -10,6 +10,7 @@ from cokitting.execution import (
     HumanDone,
     Kit,
     KitStarted,
+    MemoryRecorder,
     Mode,
     RobotDone,
     Settings,
@@ -86,10 +87,10 @@ class Asked:
 
 
 def test_a_pick_never_starts_before_the_picks_it_must_follow_have_ended() -> None:
-    # The plan lets the robot start "top" during the box change, against the packing order:
-    # "base" (the human's) must be in the box first.
+    # The plan orders "base" (the human's) before "top", but leaves the robot free to start
+    # "top" during the box change: the executor holds it until "base" is in the box.
     kit = Kit((obj("base", 0.2, 4.0, before=("top",)), obj("top", 1.5, 4.0, 12.0)))
-    planner = Asked([("top", R, 0.0), ("base", H, TB)])
+    planner = Asked([("base", H, TB), ("top", R, TB + 4)])
     executor = Executor([kit], settings(Mode.OFFLINE), planner=planner)
     assert starts(executor.feed(KitStarted(0.0))) == []
     assert starts(executor.feed(HumanDone(TB))) == [(H, "base")]
@@ -133,3 +134,13 @@ def test_a_replan_forgets_the_order_of_picks_already_made() -> None:
 def test_a_kit_whose_order_names_objects_outside_it_is_refused() -> None:
     with pytest.raises(ValueError, match=r"not in the kit: \['z'\]"):
         Kit((obj("a", 0.2, 4.0, before=("z",)),))
+
+
+def test_a_plan_that_breaks_the_packing_order_falls_back_to_the_human_only_plan() -> None:
+    kit = Kit((obj("base", 0.2, 4.0, before=("top",)), obj("top", 1.5, 4.0, 12.0)))
+    planner = Asked([("top", R, 0.0), ("base", H, TB)])
+    recorder = MemoryRecorder()
+    executor = Executor([kit], settings(Mode.ONLINE), planner=planner, recorder=recorder)
+    executor.feed(KitStarted(0.0))
+    assert recorder.plans[0].fallback
+    assert any("before base is in the box" in e.detail for e in recorder.events)

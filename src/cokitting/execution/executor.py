@@ -171,6 +171,10 @@ def _unusable(instance: Instance, schedule: Schedule) -> str:
     for pick in schedule.picks:
         if pick.agent == Agent.ROBOT and not instance.object(pick.object).robot_can_pick:
             return f"the plan gives {pick.object} to the robot, which cannot pick it"
+    for obj in instance.objects:  # rule (d) would hold a pick the plan puts first for ever
+        for later in obj.before:
+            if schedule.pick(later).start < schedule.pick(obj.id).end - EPSILON:
+                return f"the plan starts {later} before {obj.id} is in the box"
     return ""
 
 

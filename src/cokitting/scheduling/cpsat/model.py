@@ -47,6 +47,7 @@ class CpSatOptions:
     heuristic_hint: bool = True  # start from the heuristic's plan when no hint is given
     local_search: bool = True  # polish the first plan by moving single picks
     decomposition: bool = True  # first solve the assignment master, then sequence it
+    master_plans: bool = True  # sequence each master assignment for its best plan, capped
     workers: int = 1
 
 

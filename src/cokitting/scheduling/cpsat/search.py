@@ -136,38 +136,60 @@ class _Search:
             self.lower = max(self.lower, min(bound, explored))
             if self.proven:
                 return
-            cap = stop.sooner(SEQUENCING_SHARE * stop.left())
-            explored = min(explored, self._sequence(full, human, bound, cap))
+            least = self._meets(full, human, bound, stop)
+            if self.options.master_plans and least > bound and not self.proven:
+                cap = stop.sooner(SEQUENCING_SHARE * stop.left())
+                least = max(least, self._best_plan(full, human, least, cap))
+            explored = min(explored, least)
             if code != cp_model.OPTIMAL:  # out of time in the master
                 return
             master.exclude(human)
             master.model.add(master.objective >= bound)
 
-    def _sequence(
-        self, full: FullModel, human: frozenset[int], bound: int, stop: Deadline
+    def _best_plan(
+        self, full: FullModel, human: frozenset[int], bound: float, stop: Deadline
     ) -> float:
-        """Sequence an assignment whose plans are worth at least ``bound``; returns a lower
-        bound on its best plan. Only plans better than the best so far are looked for."""
-        fixed = full.with_assignment(human)
+        """The best plan of an assignment whose plans are worth at least ``bound``, if it is
+        better than the best so far; returns a lower bound on the assignment's best."""
+        fixed = self._fixed(full, human)
         if math.isfinite(self.value):
             fixed.add(full.objective <= int(self.value) - 1)
-        fixed.add(full.objective >= bound)
-        full.add_hint(
-            to_schedule(self.problem, decoded(self.problem, human)),
-            self.options.symmetry_breaking,
-            fixed,
-        )
+        fixed.add(full.objective >= math.ceil(bound))
         if not _worth_a_call(stop):
             return bound
-        solver = _solver(stop, self.options, lp_search=False)
-        code = solver.solve(fixed)
-        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            self.offer(_read(self.problem, solver, full))
+        solver, code = self._solve_fixed(full, fixed, stop)
         if code == cp_model.OPTIMAL:
             return float(solver.objective_value)
         if code == cp_model.INFEASIBLE:  # no better than the plan we have
             return self.value
         return max(bound, math.ceil(solver.best_objective_bound - 1e-6))
+
+    def _meets(self, full: FullModel, human: frozenset[int], bound: int, stop: Deadline) -> float:
+        """Whether an assignment can be sequenced to meet the master's bound: a feasibility
+        question, which CP-SAT answers far faster than the optimisation; returns a lower
+        bound on the assignment's best plan."""
+        fixed = self._fixed(full, human)
+        fixed.add(full.objective <= bound)
+        if not _worth_a_call(stop):
+            return bound
+        _, code = self._solve_fixed(full, fixed, stop)
+        return bound + 1 if code == cp_model.INFEASIBLE else bound
+
+    def _fixed(self, full: FullModel, human: frozenset[int]) -> cp_model.CpModel:
+        """The full model with the assignment fixed, started from the decoder's plan."""
+        fixed = full.with_assignment(human)
+        start = to_schedule(self.problem, decoded(self.problem, human))
+        full.add_hint(start, self.options.symmetry_breaking, fixed)
+        return fixed
+
+    def _solve_fixed(
+        self, full: FullModel, fixed: cp_model.CpModel, stop: Deadline
+    ) -> tuple[cp_model.CpSolver, cp_model.CpSolverStatus]:
+        solver = _solver(stop, self.options, lp_search=False)
+        code = solver.solve(fixed)
+        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            self.offer(_read(self.problem, solver, full))
+        return solver, code
 
     def full_search(self, full: FullModel) -> None:
         if self.plan is not None:

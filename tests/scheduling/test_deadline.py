@@ -1,0 +1,49 @@
+"""A deadline that has passed still gets an honest answer from every backend."""
+
+from __future__ import annotations
+
+import random
+import time
+
+import pytest
+
+from cokitting.model import Status
+from cokitting.scheduling import build_problem, check, solve
+from cokitting.scheduling.cpsat import solve_cpsat
+from cokitting.scheduling.deadline import Deadline, OutOfTime
+from cokitting.scheduling.generate import Family, family_instance
+from cokitting.scheduling.milp import solve_milp
+from cokitting.scheduling.solution import to_schedule
+
+
+def passed() -> Deadline:
+    return Deadline(time.perf_counter() - 1.0)
+
+
+def test_a_deadline_tells_the_time_left() -> None:
+    deadline = Deadline.after(60)
+    assert 0 < deadline.left() <= 60 and not deadline.passed
+    assert deadline.sooner(1).left() <= 1
+    assert deadline.share(0.5).left() <= 30
+    with pytest.raises(OutOfTime):
+        passed().check()
+    assert passed().left() == 0
+
+
+@pytest.mark.parametrize("family", [Family.THESIS, Family.PACKING, Family.PINNED])
+def test_cpsat_out_of_time_answers_with_its_first_plan(family: Family) -> None:
+    instance = family_instance(family, random.Random(4), 25)
+    problem = build_problem(instance)
+    schedule = to_schedule(problem, solve_cpsat(problem, passed()))
+    assert schedule.status == Status.FEASIBLE
+    assert check(instance, schedule).ok
+
+
+def test_milp_out_of_time_answers_with_the_plan_it_was_given_or_nothing() -> None:
+    instance = family_instance(Family.THESIS, random.Random(5), 12)
+    problem = build_problem(instance)
+    assert solve_milp(problem, passed()).status == Status.UNKNOWN
+    hint = solve(instance, time_limit=5)
+    answer = to_schedule(problem, solve_milp(problem, passed(), hint))
+    assert answer.status == Status.FEASIBLE and check(instance, answer).ok
+    assert answer.objective == pytest.approx(hint.objective)
