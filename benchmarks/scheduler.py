@@ -440,6 +440,7 @@ def steps(counts: dict[int, int], references: References) -> None:
             {"local_search": True},
         ),
         ("+ each master assignment sequenced for its best plan, capped", {"master_plans": True}),
+        ("+ 2 CP-SAT workers (its portfolio and LNS; not the default)", {"workers": 2}),
     ]
     options: dict[str, object] = {"local_search": False, "master_plans": False}
     print(f"\n### What each anytime step buys ({load()})\n")

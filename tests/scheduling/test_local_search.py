@@ -28,7 +28,7 @@ def test_a_polished_plan_is_valid_and_no_worse(
     instance = family_instance(family, random.Random(seed), n, first=first)
     problem = build_problem(instance)
     start = human_only_solution(problem)
-    polished = improved(problem, start, Deadline.after(60))
+    polished = improved(problem, start, Deadline.after(60)).plan
     verdict = check(instance, to_schedule(problem, polished))
     assert verdict.ok, (verdict.violations, instance.to_json())
     assert plan_objective(problem, polished) <= plan_objective(problem, start) + 1e-12
@@ -37,7 +37,7 @@ def test_a_polished_plan_is_valid_and_no_worse(
 def test_the_same_plan_polishes_the_same_way() -> None:
     problem = build_problem(family_instance(Family.MIXED, random.Random(1), 14))
     start = human_only_solution(problem)
-    first, again = (improved(problem, start, Deadline.after(60)) for _ in range(2))
+    first, again = (improved(problem, start, Deadline.after(60)).plan for _ in range(2))
     assert first == again
     assert plan_objective(problem, first) < plan_objective(problem, start)
 
@@ -45,5 +45,5 @@ def test_the_same_plan_polishes_the_same_way() -> None:
 def test_no_time_no_change() -> None:
     problem = build_problem(family_instance(Family.THESIS, random.Random(2), 10))
     start = human_only_solution(problem)
-    same = improved(problem, start, Deadline.after(0))
+    same = improved(problem, start, Deadline.after(0)).plan
     assert plan_objective(problem, same) == plan_objective(problem, start)

@@ -11,6 +11,7 @@ the same input gives the same plan, when the search ends before the deadline.
 
 from __future__ import annotations
 
+import bisect
 import math
 import random
 from collections.abc import Iterator
@@ -25,6 +26,8 @@ from cokitting.scheduling.solution import Solution
 
 #: The seed of the order in which moves are tried.
 SEED = 0
+#: How many places away from where it is a pick may move.
+REACH = 8
 
 
 @dataclass(frozen=True)
@@ -92,21 +95,29 @@ class _Sequencer:
 
 
 class _Moves:
-    """Every move of one pick of a plan: within its agent's sequence, to the other agent's,
-    or a swap; numbered, so that they can be walked in a shuffled order without listing
-    them (a kit of 200 objects has some 200 000)."""
+    """The moves of one pick of a plan: to another place in its agent's sequence, to the
+    other agent's, or a swap with one of the other agent's picks, each within `REACH`
+    places of where it is (or of its time, in the other sequence): far moves rarely help,
+    and a kit of 200 objects would have some 200 000 of them. They are numbered, so that
+    they can be walked in a shuffled order without listing them."""
 
     def __init__(self, problem: Problem, plan: _Sequences) -> None:
         self.plan = plan
         h, r = len(plan.human), len(plan.robot)
         self.to_robot = [a for a in range(h) if problem.may_take(plan.human[a], False)]
         self.to_human = [a for a in range(r) if problem.may_take(plan.robot[a], True)]
+        human_starts = [plan.starts[j] for j in plan.human]
+        robot_starts = [plan.starts[i] for i in plan.robot]
+        # Where each pick's time falls in the other agent's sequence.
+        self.in_robot = [bisect.bisect(robot_starts, plan.starts[j]) for j in plan.human]
+        self.in_human = [bisect.bisect(human_starts, plan.starts[i]) for i in plan.robot]
+        span = 2 * REACH + 1
         self.kinds = [
-            ("human", h * (h - 1)),
-            ("robot", r * (r - 1)),
-            ("to_robot", len(self.to_robot) * (r + 1)),
-            ("to_human", len(self.to_human) * (h + 1)),
-            ("swap", len(self.to_human) * len(self.to_robot)),
+            ("human", h * span),
+            ("robot", r * span),
+            ("to_robot", len(self.to_robot) * span),
+            ("to_human", len(self.to_human) * span),
+            ("swap", len(self.to_human) * span),
         ]
         self.count = sum(size for _, size in self.kinds)
 
@@ -119,36 +130,62 @@ class _Moves:
         while math.gcd(step, self.count) != 1:
             step += 1
         for k in range(self.count):
-            yield self._apply((start + k * step) % self.count)
+            moved = self._apply((start + k * step) % self.count)
+            if moved is not None:
+                yield moved
 
-    def _apply(self, number: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    def _apply(self, number: int) -> tuple[tuple[int, ...], tuple[int, ...]] | None:
+        """The sequences after move ``number``; None where it leads nowhere."""
         human, robot = list(self.plan.human), list(self.plan.robot)
         h, r = len(human), len(robot)
+        span = 2 * REACH + 1
         for kind, size in self.kinds:
             if number >= size:
                 number -= size
                 continue
-            if kind == "human":
-                a, b = divmod(number, h - 1)
-                human.insert(b + (b >= a), human.pop(a))
-            elif kind == "robot":
-                a, b = divmod(number, r - 1)
-                robot.insert(b + (b >= a), robot.pop(a))
+            a, offset = divmod(number, span)
+            offset -= REACH
+            if kind in ("human", "robot"):
+                sequence = human if kind == "human" else robot
+                b = a + offset
+                if offset == 0 or not 0 <= b < len(sequence):
+                    return None
+                sequence.insert(b, sequence.pop(a))
             elif kind == "to_robot":
-                a, b = divmod(number, r + 1)
-                robot.insert(b, human.pop(self.to_robot[a]))
+                a = self.to_robot[a]
+                b = self.in_robot[a] + offset
+                if not 0 <= b <= r:
+                    return None
+                robot.insert(b, human.pop(a))
             elif kind == "to_human":
-                a, b = divmod(number, h + 1)
-                human.insert(b, robot.pop(self.to_human[a]))
-            else:  # swap a robot pick and a human pick
-                a, b = divmod(number, len(self.to_robot))
-                x, y = self.to_human[a], self.to_robot[b]
-                robot[x], human[y] = human[y], robot[x]
-            break
-        return tuple(human), tuple(robot)
+                a = self.to_human[a]
+                b = self.in_human[a] + offset
+                if not 0 <= b <= h:
+                    return None
+                human.insert(b, robot.pop(a))
+            else:  # swap a robot pick with a human pick near its time
+                a = self.to_human[a]
+                b = self.in_human[a] + offset
+                if not 0 <= b < h or b not in self.swappable:
+                    return None
+                robot[a], human[b] = human[b], robot[a]
+            return tuple(human), tuple(robot)
+        return None
+
+    @cached_property
+    def swappable(self) -> frozenset[int]:
+        return frozenset(self.to_robot)
 
 
-def improved(problem: Problem, plan: Solution, deadline: Deadline) -> Solution:
+@dataclass(frozen=True)
+class Polished:
+    """The local search's plan, and whether no single move improves it (a local optimum)."""
+
+    plan: Solution
+    local_optimum: bool
+
+
+def improved(problem: Problem, plan: Solution, deadline: Deadline) -> Polished:
     """``plan`` made better by single moves until none helps or the deadline passes."""
     sequencer = _Sequencer(problem)
     order = sorted(problem.objects, key=lambda i: plan.starts[i])
@@ -156,16 +193,17 @@ def improved(problem: Problem, plan: Solution, deadline: Deadline) -> Solution:
         tuple(i for i in order if i in plan.human), tuple(i for i in order if i not in plan.human)
     )
     if best is None:
-        return plan
+        return Polished(plan, local_optimum=True)  # not a plan the search can move
     rng = random.Random(SEED)
-    while not deadline.passed:
+    local_optimum = False
+    while not deadline.passed and not local_optimum:
+        local_optimum = True
         for human, robot in _Moves(problem, best).shuffled(rng):
             if deadline.passed:
+                local_optimum = False
                 break
             candidate = sequencer.place(human, robot)
             if candidate is not None and candidate.objective < best.objective - 1e-12:
-                best = candidate
+                best, local_optimum = candidate, False
                 break
-        else:
-            break  # no move helps: a local optimum
-    return Solution(Status.FEASIBLE, frozenset(best.human), best.starts)
+    return Polished(Solution(Status.FEASIBLE, frozenset(best.human), best.starts), local_optimum)

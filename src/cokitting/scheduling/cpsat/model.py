@@ -376,11 +376,10 @@ class FullModel:
             )
             m_ = self._any([i for i in K if i not in problem.I_h], [])
             latest_end = load + grid.ticks(problem.t_rem_h) * m_ + grid.ticks(problem.t_rem_r) * n
-        most = sum(grid.ticks(v) for v in (problem.t_max, problem.t_rem_h, problem.t_rem_r))
-        human_end = m.new_int_var(0, most + grid.ticks(problem.box_change), "human_end")
-        m.add(human_end == latest_end)  # one sum, not one per object
-        for i in K:
-            m.add(self.human_start[i] + dh[i] <= human_end).only_enforce_if(self.human[i])
+        for i in K:  # one sum per object: it propagates better than one shared variable
+            if deadline is not None:
+                deadline.check()
+            m.add(self.human_start[i] + dh[i] <= latest_end).only_enforce_if(self.human[i])
 
         # Constraint 8: the makespan; constraint 9: the strain, in the objective.
         self.makespan = m.new_int_var(0, grid.ticks(problem.t_max), "makespan")

@@ -47,7 +47,11 @@ SEQUENCING_SHARE = 0.3
 #: The heuristic's share of the time limit, and its most; the local search's share.
 HEURISTIC_SHARE = 0.1
 HEURISTIC_MOST = 0.05
-LOCAL_SEARCH_SHARE = 0.2
+LOCAL_SEARCH_SHARE = 0.25
+#: The local search's share of the time left after the decomposition, if it did not prove.
+REPOLISH_SHARE = 0.5
+#: Below this many objects CP-SAT proves the optimum sooner than the local search ends.
+LOCAL_SEARCH_FROM = 10
 #: Time kept back from every solver call for reading its answer (seconds; measured in
 #: benchmarks/scheduler.py), and the least time worth starting a call with.
 SOLVER_MARGIN = 0.005
@@ -101,7 +105,19 @@ class _Search:
     plan: Solution | None = None
     value: float = math.inf
     lower: float = 0.0
-    layout: Layout | None = field(default=None, repr=False)
+    polished: Solution | None = field(default=None, repr=False)  # a known local optimum
+
+    def polish(self, share: float) -> None:
+        """The local search from the best plan, for ``share`` of the time left; again only
+        if the plan has changed or the last search was cut short."""
+        if self.plan is None or self.plan == self.polished:
+            return
+        result = improved(
+            self.problem, self.plan, self.deadline.sooner(share * self.deadline.left())
+        )
+        self.offer(result.plan)
+        if result.local_optimum:  # from here the search would come back to the same plan
+            self.polished = self.plan
 
     def offer(self, plan: Solution | None) -> None:
         if plan is None:
@@ -114,11 +130,15 @@ class _Search:
     def proven(self) -> bool:
         return self.plan is not None and self.lower >= self.value
 
-    def decompose(self, full: FullModel, layout: Layout) -> None:
+    def decompose(self, full: FullModel, layout: Layout, polish: bool) -> None:
+        """The master rounds; ``polish``: the local search after the first, if it did not
+        prove the optimum (most kits are proven in the first round: they need no polish)."""
         master = Master(self.problem, self.options, layout, self.deadline)
         stop = self.deadline.share(DECOMPOSITION_SHARE)
         explored = math.inf  # the least lower bound of the assignments cut off so far
-        for _ in range(DECOMPOSITION_ROUNDS):
+        for round_ in range(DECOMPOSITION_ROUNDS):
+            if round_ == 1 and polish and not self.proven:
+                self.polish(LOCAL_SEARCH_SHARE)
             if self.proven or not _worth_a_call(stop):
                 return
             solver = _solver(stop, self.options, lp_search=False)
@@ -224,14 +244,17 @@ def solve_cpsat(
     heuristic = heuristic_solution(problem, budget, baseline)
     if options.heuristic_hint:
         search.offer(heuristic)
-    if options.local_search and search.plan is not None:
-        polish = deadline.sooner(LOCAL_SEARCH_SHARE * deadline.left())
-        search.offer(improved(problem, search.plan, polish))
+    decompose = options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM
+    polish = options.local_search and problem.n >= LOCAL_SEARCH_FROM
+    if polish and not decompose:
+        search.polish(LOCAL_SEARCH_SHARE)
     try:
         layout = Layout.of(problem, deadline)
         full = FullModel(problem, options, layout, deadline)
-        if options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM:
-            search.decompose(full, layout)
+        if decompose:
+            search.decompose(full, layout, polish)
+            if polish and not search.proven:
+                search.polish(REPOLISH_SHARE)  # from the master's plans, or further
         if not search.proven:
             search.full_search(full)
     except OutOfTime:
