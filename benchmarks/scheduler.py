@@ -4,8 +4,9 @@ technique buys, warm-started re-plans inside a simulated online run, and, per ki
 when the time runs out.
 
 Every figure is one complete `solve()` call, end to end: building the problem and the
-model, solving, reading the result. Prints Markdown tables with the machine's load; a
-figure that depends on the time limit also says how much CPU the solve got.
+model, solving, reading the result. Prints Markdown tables with the machine's load (a
+figure that depends on the time limit also says how much CPU the solve got) and writes
+them into docs/benchmarks.md (not with --quick).
 
     python benchmarks/scheduler.py                 # everything (some hours)
     python benchmarks/scheduler.py --only latency  # one section
@@ -33,6 +34,7 @@ from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
+from _tables import published
 from cokitting.execution import Mode, SolverPlanner
 from cokitting.model import Instance, Schedule, Status
 from cokitting.scheduling import build_problem, solve
@@ -119,12 +121,12 @@ def latency(count: int, milp_limit: float, milp_large: int) -> None:
     )
 
 
-def large(count: int, reference_limit: float) -> None:
+def large(count: int, references: References) -> None:
     """40-object kits within 1 s against the best plan of a long run (issue 6)."""
-    print("\n### 40-object kits within 1 s\n")
+    print(f"\n### 40-object kits within 1 s ({load()})\n")
     print(
         "| kit | alpha | first | 1 s: status | time [ms] | objective | proven gap "
-        "| best known (60 s, 2 workers) | off best known |"
+        f"| best known ({references.seconds:g} s, 2 workers) | off best known |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     offs, times, proven_count = [], [], 0
@@ -132,12 +134,10 @@ def large(count: int, reference_limit: float) -> None:
         started = time.perf_counter()
         quick = solve(instance, time_limit=1.0)
         times.append(time.perf_counter() - started)
-        problem = build_problem(instance)
-        reference = to_schedule(
-            problem, solve_cpsat(problem, reference_limit, options=CpSatOptions(workers=2))
-        )
-        assert quick.objective is not None and reference.objective is not None
-        best = min(quick.objective, reference.objective)
+        assert quick.objective is not None
+        references.offer(instance, quick.objective)
+        best = references.best(instance)
+        status = references.kits[references.key(instance)]["status"]
         off = (quick.objective - best) / best
         gap = (quick.objective - (quick.bound or 0.0)) / quick.objective
         offs.append(off)
@@ -145,7 +145,7 @@ def large(count: int, reference_limit: float) -> None:
         print(
             f"| {k} | {instance.alpha:g} | {instance.first} | {quick.status} | "
             f"{times[-1] * 1000:.0f} | {quick.objective:.4f} | {gap:.2%} | {best:.4f} "
-            f"({reference.status}) | {off:.2%} |",
+            f"({status}) | {off:.2%} |",
             flush=True,
         )
     within = sum(off <= 0.02 for off in offs)
@@ -166,6 +166,8 @@ def ablation(count: int) -> None:
         "symmetry_breaking": False,
         "heuristic_hint": False,
         "decomposition": False,
+        "local_search": False,
+        "master_plans": False,
     }
     added = [
         ("pairwise no-overlaps, default search (the issue-2 model)", []),
@@ -177,7 +179,9 @@ def ablation(count: int) -> None:
         ("+ LP-guided search", ["lp_search"]),
         ("+ symmetry breaking among identical objects", ["symmetry_breaking"]),
         ("+ the heuristic's plan as a first solution", ["heuristic_hint"]),
-        ("+ the assignment master first, from 10 objects (the default)", ["decomposition"]),
+        ("+ the assignment master first, from 10 objects", ["decomposition"]),
+        ("+ the local search after the first master round, from 10 objects", ["local_search"]),
+        ("+ each master assignment's best plan looked for (the default)", ["master_plans"]),
     ]
     steps: list[tuple[str, CpSatOptions, bool]] = []
     for label, switched_on in added:
@@ -488,26 +492,35 @@ def main() -> None:
     count = 3 if args.quick else args.count
     sections = args.only or SECTIONS
     started = time.perf_counter()
+    docs = not args.quick
     if "latency" in sections:
-        latency(count, 5.0 if args.quick else args.milp_limit, 2 if args.quick else 5)
-    if "large" in sections:
-        large(2 if args.quick else count, 5.0 if args.quick else 60.0)
-    if "ablation" in sections:
-        ablation(count)
-    if "warm" in sections:
-        warm_start(2 if args.quick else 12, 12 if args.quick else 20)
-    counts = {20: 2, 40: 1} if args.quick else {20: 20, 40: 8}
+        with published("scheduler-sizes", docs):
+            latency(count, 5.0 if args.quick else args.milp_limit, 2 if args.quick else 5)
     references = References(None, 5.0) if args.quick else References()
+    if "large" in sections:
+        with published("scheduler-large", docs):
+            large(2 if args.quick else count, references)
+    if "ablation" in sections:
+        with published("scheduler-ablation", docs):
+            ablation(count)
+    if "warm" in sections:
+        with published("scheduler-warm", docs):
+            warm_start(2 if args.quick else 12, 12 if args.quick else 20)
+    counts = {20: 2, 40: 1} if args.quick else {20: 20, 40: 8}
     if "references" in sections:
         fill_references(counts, references)
     if "families" in sections:
-        families(3 if args.quick else 20, 10.0)
+        with published("scheduler-families", docs):
+            families(3 if args.quick else 20, 10.0)
     if "overrun" in sections:
-        overrun(1 if args.quick else 5)
+        with published("scheduler-overrun", docs):
+            overrun(1 if args.quick else 5)
     if "anytime" in sections:
-        anytime(counts, references)
+        with published("scheduler-anytime", docs):
+            anytime(counts, references)
     if "steps" in sections:
-        steps({20: 1, 40: 1} if args.quick else {20: 6, 40: 3}, references)
+        with published("scheduler-steps", docs):
+            steps({20: 1, 40: 1} if args.quick else {20: 6, 40: 3}, references)
     print(f"\n(benchmark took {time.perf_counter() - started:.0f} s)")
 
 

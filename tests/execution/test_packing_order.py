@@ -17,6 +17,7 @@ from cokitting.execution import (
     StartPick,
 )
 from cokitting.execution.events import Command
+from cokitting.execution.records import FallbackNote
 from cokitting.model import Agent, Instance, KitObject, Pick, Schedule, Status
 
 TB = 10.0
@@ -143,4 +144,5 @@ def test_a_plan_that_breaks_the_packing_order_falls_back_to_the_human_only_plan(
     executor = Executor([kit], settings(Mode.ONLINE), planner=planner, recorder=recorder)
     executor.feed(KitStarted(0.0))
     assert recorder.plans[0].fallback
-    assert any("before base is in the box" in e.detail for e in recorder.events)
+    reasons = [r.reason for r in recorder.records if isinstance(r, FallbackNote)]
+    assert reasons == ["the plan starts top before base is in the box"]

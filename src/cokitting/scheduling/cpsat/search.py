@@ -4,14 +4,17 @@
    order and moved as early as the new state allows) and the heuristic's; the best is the
    answer if nothing better is found in time.
 2. The models are built (on a very large kit the deadline may pass while building: the
-   first plan is then the answer).
-3. Decomposition (logic-based Benders): the assignment master gives an assignment and a
-   lower bound; the full model with that assignment fixed sequences it. A plan that meets
-   the bound is proven optimal at once; one that does not is still the best plan of a
-   near-best assignment. The assignment is cut off and the master asked again, its last
-   bound as a floor, a few rounds.
+   best plan so far is then the answer).
+3. Decomposition (logic-based Benders, from 10 objects): the assignment master gives an
+   assignment and a lower bound; can the full model with that assignment fixed meet the
+   bound? If so the plan is proven optimal at once. If not, the best plan of that
+   near-best assignment is looked for (capped), the assignment is cut off and the master
+   asked again, its last bound as a floor, a few rounds. After the first round (most kits
+   are proven by it) and after the rounds, the local search polishes the best plan.
 4. The full model, started from the best plan so far and told the lower bound proven so
    far, for the time left.
+
+Every solver call gets only the time left; see `cokitting.scheduling.deadline`.
 """
 
 from __future__ import annotations
