@@ -34,9 +34,14 @@ def test_the_cross_check_covers_the_cases() -> None:
 @pytest.mark.timeout(1200)
 @pytest.mark.parametrize("n", sorted(SIZES))
 def test_backends_agree_on_the_optimum(n: int) -> None:
-    for instance in cross_check_instances(n):
+    assert_backends_agree(cross_check_instances(n), milp_limit=600)
+
+
+def assert_backends_agree(instances: list[Instance], milp_limit: float) -> None:
+    """Both backends prove the same optimum, each with a valid schedule."""
+    for instance in instances:
         exact = solve(instance, solver="cpsat", time_limit=30)
-        thesis = solve(instance, solver="milp", time_limit=600)
+        thesis = solve(instance, solver="milp", time_limit=milp_limit)
         for schedule in (exact, thesis):
             assert schedule.status == Status.OPTIMAL, instance.to_json()
             verdict = check(instance, schedule)
@@ -135,14 +140,7 @@ def test_the_family_cross_check_has_orders_pins_and_task_orders() -> None:
 @pytest.mark.timeout(1200)
 @pytest.mark.parametrize("family", FAMILIES)
 def test_backends_agree_on_every_family(family: Family) -> None:
-    for instance in family_instances(family):
-        exact = solve(instance, solver="cpsat", time_limit=30)
-        thesis = solve(instance, solver="milp", time_limit=300)
-        for schedule in (exact, thesis):
-            assert schedule.status == Status.OPTIMAL, instance.to_json()
-            verdict = check(instance, schedule)
-            assert verdict.ok, (verdict.violations, instance.to_json())
-        assert exact.objective == pytest.approx(thesis.objective, abs=1e-6), instance.to_json()
+    assert_backends_agree(family_instances(family), milp_limit=300)
 
 
 def test_a_warm_start_that_breaks_the_packing_order_is_put_in_order(solver: str) -> None:
@@ -157,3 +155,27 @@ def test_a_warm_start_that_breaks_the_packing_order_is_put_in_order(solver: str)
         warm = solve(ordered, solver=solver, hint=stale)
         assert warm.status == Status.OPTIMAL and check(ordered, warm).ok
         assert warm.objective == pytest.approx(solve(ordered, solver=solver).objective, abs=1e-9)
+
+
+def test_a_warm_start_that_breaks_a_pin_is_not_used(solver: str) -> None:
+    """The worker pinned an object after the plan was made: the plan is not kept."""
+    rng = random.Random(10)
+    for _ in range(3):
+        free = random_instance(rng, 6, first=False)
+        stale = solve(free, solver=solver)
+        moved = stale.picks[0]
+        other = Agent.HUMAN if moved.agent == Agent.ROBOT else Agent.ROBOT
+        if other == Agent.ROBOT and not free.object(moved.object).robot_can_pick:
+            continue
+        pinned = free.model_copy(
+            update={
+                "objects": tuple(
+                    o.model_copy(update={"agent": other}) if o.id == moved.object else o
+                    for o in free.objects
+                )
+            }
+        )
+        warm = solve(pinned, solver=solver, hint=stale)
+        assert warm.status == Status.OPTIMAL and check(pinned, warm).ok
+        assert warm.pick(moved.object).agent == other
+        assert warm.objective == pytest.approx(solve(pinned, solver=solver).objective, abs=1e-9)
