@@ -208,7 +208,12 @@ def heuristic_solution(
     best = _Plan(plan_objective(problem, baseline), baseline.human, baseline.starts)
     must_human = frozenset(i for i in problem.objects if not problem.may_take(i, False))
     must_robot = frozenset(i for i in problem.objects if not problem.may_take(i, True))
-    for line in sorted(set(problem.x)):
+    lines = sorted(set(problem.x))
+    middle = (len(lines) - 1) / 2
+    # From the middle of the rack outwards: if the time runs out, the lines that most often
+    # balance the two agents' work have been tried.
+    for k in sorted(range(len(lines)), key=lambda k: (abs(k - middle), k)):
+        line = lines[k]
         if time.perf_counter() >= deadline:
             break
         human = frozenset(i for i in problem.objects if problem.x[i] < line) | must_human

@@ -4,9 +4,10 @@ The rows are the linearised list of the thesis, one row per printed line, with t
 E1–E5 fixed (docs/errata.md), so that the thesis can be reproduced and the
 CP-SAT backend checked. Times are continuous, in seconds.
 
-Extensions (README, Scheduling): pins fix ``H_i``; the packing order is one row per pair,
-``t_i + D^h_i H_i + D^r_i (1 - H_i) <= t_j``; constraint 7 gains the robot durations of the
-objects ``P`` that come before others, and ``n`` is also 1 when the robot picks one of them.
+Extensions (docs/scheduling.md, Packing order and pins): pins fix ``H_i``; the packing
+order is one row per pair, ``t_i + D^h_i H_i + D^r_i (1 - H_i) <= t_j``; constraint 7 gains
+the robot durations of the objects ``P`` that come before others, and ``n`` is also 1 when
+the robot picks one of them.
 """
 
 from __future__ import annotations

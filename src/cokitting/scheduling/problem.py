@@ -5,7 +5,7 @@ object's earliest start per agent (constraints 4–6) and the continuity offsets
 (constraint 7), in seconds and on an integer time grid that is exact for the data.
 Backends only model and solve it.
 
-Two rules extend the thesis's model (README, Scheduling):
+Two rules extend the thesis's model (docs/scheduling.md, Packing order and pins):
 
 * the packing order: a pick ends before the picks it comes ``before`` start. A pick that
   must follow an agent's pick under way belongs to that agent's area (`I^h` for the

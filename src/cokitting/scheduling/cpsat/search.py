@@ -47,9 +47,10 @@ DECOMPOSITION_FROM = 10
 #: The most of the decomposition's time left that sequencing one assignment may take: a
 #: sequencing that does not meet the master's bound can be slow to prove.
 SEQUENCING_SHARE = 0.3
-#: The heuristic's share of the time limit, and its most; the local search's share.
-HEURISTIC_SHARE = 0.1
-HEURISTIC_MOST = 0.05
+#: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
+#: some 40 ms at 20 objects, 300 ms at 40); the local search's share.
+HEURISTIC_SHARE = 0.25
+HEURISTIC_MOST = 0.3
 LOCAL_SEARCH_SHARE = 0.25
 #: The local search's share of the time left after the decomposition, if it did not prove.
 REPOLISH_SHARE = 0.5
