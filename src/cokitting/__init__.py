@@ -15,7 +15,7 @@ from cokitting.model import (
     parse_instance,
     parse_schedule,
 )
-from cokitting.scheduling import Check, check, human_only_plan, solve
+from cokitting.scheduling import Check, SolverName, check, human_only_plan, solve
 
 __version__ = "0.1.0"
 
@@ -27,6 +27,7 @@ __all__ = [
     "KitObject",
     "Pick",
     "Schedule",
+    "SolverName",
     "Status",
     "check",
     "human_only_plan",

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import random
+import subprocess
+import sys
 
 import pytest
 
 from cokitting.model import Agent, Instance, Status
-from cokitting.scheduling import check, human_only_plan, solve
+from cokitting.scheduling import BACKENDS, SolverName, check, human_only_plan, solve
 from cokitting.scheduling.generate import FAMILIES, Family, family_instance, random_instance
 
 #: Long enough for the MILP to prove a small kit optimal on a loaded machine.
@@ -179,3 +181,21 @@ def test_a_warm_start_that_breaks_a_pin_is_not_used(solver: str) -> None:
         assert warm.status == Status.OPTIMAL and check(pinned, warm).ok
         assert warm.pick(moved.object).agent == other
         assert warm.objective == pytest.approx(solve(pinned, solver=solver).objective, abs=1e-9)
+
+
+def test_the_solver_is_named_by_the_enum_or_its_name() -> None:
+    instance = random_instance(random.Random(11), 4)
+    assert solve(instance, solver=SolverName.CPSAT).solver == "cpsat"
+    assert solve(instance, solver="cpsat").solver == "cpsat"
+    assert [str(name) for name in BACKENDS] == ["cpsat", "milp"]
+
+
+def test_highs_is_imported_only_for_the_milp() -> None:
+    code = (
+        "import sys, cokitting, cokitting.scheduling; print('highspy' in sys.modules); "
+        "cokitting.scheduling.backend('milp'); print('highspy' in sys.modules)"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.split() == ["False", "True"]
