@@ -345,8 +345,9 @@ def timed_solve(
 
 
 def quantile(values: list[float], q: float) -> float:
+    """The nearest-rank quantile: the smallest value with at least ``q`` of them at or below."""
     ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, math.ceil(q * (len(ordered) - 1)))]
+    return ordered[max(0, math.ceil(q * len(ordered)) - 1)]
 
 
 def families(count: int, limit: float) -> None:
@@ -438,12 +439,9 @@ def anytime(counts: dict[int, int], references: References) -> None:
 def steps(counts: dict[int, int], references: References) -> None:
     """What each step of the anytime search buys, added one after another (issue 10)."""
     added: list[tuple[str, dict[str, object]]] = [
-        ("the issue-6 search (heuristic, master rounds checking their bound, full search)", {}),
-        (
-            "+ a local search over the agents' sequences polishes the first plan",
-            {"local_search": True},
-        ),
-        ("+ each master assignment sequenced for its best plan, capped", {"master_plans": True}),
+        ("heuristic, master rounds checking their bound, full search (issue 6)", {}),
+        ("+ the local search over the agents' sequences", {"local_search": True}),
+        ("+ each master assignment's best plan looked for, capped", {"master_plans": True}),
         ("+ 2 CP-SAT workers (its portfolio and LNS; not the default)", {"workers": 2}),
     ]
     options: dict[str, object] = {"local_search": False, "master_plans": False}
