@@ -175,12 +175,12 @@ class _Search:
     ) -> float:
         """The best plan of an assignment whose plans are worth at least ``bound``, if it is
         better than the best so far; returns a lower bound on the assignment's best."""
+        if not _worth_a_call(stop):
+            return bound
         fixed = self._fixed(full, human)
         if math.isfinite(self.value):
             fixed.add(full.objective <= int(self.value) - 1)
         fixed.add(full.objective >= math.ceil(bound))
-        if not _worth_a_call(stop):
-            return bound
         solver, code = self._solve_fixed(full, fixed, stop)
         if code == cp_model.OPTIMAL:
             return float(solver.objective_value)
@@ -192,10 +192,10 @@ class _Search:
         """Whether an assignment can be sequenced to meet the master's bound: a feasibility
         question, which CP-SAT answers far faster than the optimisation; returns a lower
         bound on the assignment's best plan."""
-        fixed = self._fixed(full, human)
-        fixed.add(full.objective <= bound)
         if not _worth_a_call(stop):
             return bound
+        fixed = self._fixed(full, human)
+        fixed.add(full.objective <= bound)
         _, code = self._solve_fixed(full, fixed, stop)
         return bound + 1 if code == cp_model.INFEASIBLE else bound
 
