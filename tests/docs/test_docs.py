@@ -65,13 +65,16 @@ def test_cokit_command_lines_exist() -> None:
     root = typer.main.get_command(app)
     problems = []
     for page, words in shell_commands("cokit"):
-        command: Any = root  # typer's own click: a group has ``commands``
+        command: Any = root  # typer's own click: a group lists and loads its commands
         options = [w.split("=")[0] for w in words if w.startswith("-") and w != "-"]
         for word in (w for w in words if not w.startswith("-")):
-            if word not in getattr(command, "commands", {}):
+            if not hasattr(command, "list_commands"):
                 break
-            command = command.commands[word]
-        if hasattr(command, "commands"):
+            sub = command.get_command(typer.Context(command), word)
+            if sub is None:
+                break
+            command = sub
+        if hasattr(command, "list_commands"):
             problems.append(f"{label(page)}: cokit {' '.join(words)}: no such command")
             continue
         known = {"--help"} | {o for p in command.params for o in (*p.opts, *p.secondary_opts)}

@@ -66,6 +66,7 @@ def _write_a_run(url: str) -> int:
         return writer.run_id
 
 
+@pytest.mark.slow
 def test_processes_opening_an_old_store_at_once_upgrade_it_once(old_store: str) -> None:
     with multiprocessing.get_context("spawn").Pool(4) as pool:
         ids = pool.map(_write_a_run, [old_store] * 4)
@@ -114,6 +115,8 @@ def test_postgresql_upgrades_a_store_of_schema_1(postgres_url: str) -> None:
     engine = create_engine(postgres_url)
     with engine.begin() as connection:
         connection.execute(text("ALTER TABLE events DROP COLUMN source, DROP COLUMN data"))
+        connection.execute(text("ALTER TABLE runs DROP COLUMN worker"))  # its index with it
+        connection.execute(text("ALTER TABLE runs DROP COLUMN lease"))
         connection.execute(text("DROP TABLE schema_version"))
     engine.dispose()
     with RunStore(postgres_url, mode=OpenMode.READ) as reader:
@@ -122,3 +125,4 @@ def test_postgresql_upgrades_a_store_of_schema_1(postgres_url: str) -> None:
     with RunStore(postgres_url) as store:
         assert store.version == SCHEMA_VERSION
     assert {"source", "data"} <= set(columns(postgres_url, "events"))
+    assert {"worker", "lease"} <= set(columns(postgres_url, "runs"))

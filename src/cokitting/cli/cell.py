@@ -9,21 +9,23 @@ import logging
 import signal
 import sys
 from collections.abc import Coroutine
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.logging import RichHandler
 
-from cokitting.cell.coordinator import Coordinator
-from cokitting.cell.resume import ResumeError
-from cokitting.cell.robot_sim import RobotSimulator
-from cokitting.cell.runner import CellOptions, EmbeddedRobot, LiveCell, RobotAddress
-from cokitting.cell.setup import DEFAULT_PRESS_GUARD, CellSetup, cell_setup, reachable
-from cokitting.cell.views import Instruction
-from cokitting.cli.app import app, err, fail, out
-from cokitting.execution import Mode, Planner, SolverPlanner
-from cokitting.station import Station, StationError, load_station
-from cokitting.store import RunStore, StoreError
+from cokitting.cell.setup import DEFAULT_PRESS_GUARD, DEFAULT_ROBOT_TIMEOUT
+from cokitting.cli.app import DbOption, StationArgument, commands, fail, positive, station_of
+from cokitting.cli.console import err, out
+from cokitting.cli.worker import DurationsOption, WorkerModelOption
+from cokitting.execution import Mode
+
+if TYPE_CHECKING:
+    from cokitting.cell.coordinator import Coordinator
+    from cokitting.cell.robot_sim import RobotSimulator
+    from cokitting.cell.runner import CellOptions, RobotAddress
+    from cokitting.cell.setup import CellSetup
+    from cokitting.execution import Planner
+    from cokitting.store import RunStore
 
 #: The robot protocol's default port (docs/robot-protocol.md).
 ROBOT_PORT = 7000
@@ -32,6 +34,8 @@ LIVE_TIME_LIMIT = 0.5
 
 
 def _log_to_stderr(verbose: bool) -> None:
+    from rich.logging import RichHandler
+
     handler = RichHandler(console=err, show_path=False, markup=False)
     logging.basicConfig(
         level=logging.INFO if verbose else logging.WARNING,
@@ -44,15 +48,10 @@ def _log_to_stderr(verbose: bool) -> None:
         logging.getLogger("cokitting.cell.robot_sim").setLevel(logging.WARNING)
 
 
-def _station(config: str | None) -> Station:
-    try:
-        return load_station(config)
-    except StationError as exc:
-        fail(str(exc))
-
-
 def parse_robot(text: str) -> RobotAddress | None:
     """``sim`` (None) or ``HOST:PORT``; `ValueError` for anything else."""
+    from cokitting.cell.runner import RobotAddress
+
     if text == "sim":
         return None
     host, sep, port = text.rpartition(":")
@@ -61,31 +60,55 @@ def parse_robot(text: str) -> RobotAddress | None:
     return RobotAddress(host.strip("[]"), int(port))
 
 
-@app.command("cell")
+@commands.command("cell")
 def cell_command(
-    config: Annotated[
-        str | None, typer.Argument(help="Station file (YAML); the bundled station if omitted.")
-    ] = None,
+    station_file: StationArgument = None,
     *,
     robot: Annotated[
         str, typer.Option(help="sim (the embedded controller simulator) or HOST:PORT.")
     ] = "sim",
     host: Annotated[str, typer.Option(help="Address the screens are served on.")] = "127.0.0.1",
-    port: Annotated[int, typer.Option(help="Port the screens are served on.")] = 8000,
+    port: Annotated[
+        int, typer.Option(min=0, max=65535, help="Port the screens are served on.")
+    ] = 8000,
     mode: Annotated[Mode, typer.Option(help="human, offline or online.")] = Mode.ONLINE,
     kits: Annotated[
-        int | None, typer.Option(help="How many kits (default: the station's).")
+        int | None, typer.Option(min=1, help="How many kits (default: the station's).")
     ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the random kit orders.")] = 0,
-    db: Annotated[str | None, typer.Option(help="Run store URL (default $COKIT_DB).")] = None,
-    time_limit: Annotated[float, typer.Option(help="Solver seconds per plan.")] = LIVE_TIME_LIMIT,
+    db: DbOption = None,
+    time_limit: Annotated[
+        float, typer.Option(parser=positive, metavar="SECONDS", help="Solver seconds per plan.")
+    ] = LIVE_TIME_LIMIT,
     speed: Annotated[
-        float, typer.Option(help="With --robot sim: how many times faster the robot picks.")
+        float,
+        typer.Option(
+            parser=positive,
+            metavar="FACTOR",
+            help="With --robot sim: how many times faster the robot picks.",
+        ),
     ] = 1.0,
     press_guard: Annotated[
         float,
-        typer.Option(help="Seconds after an instruction appears in which a press is ignored."),
+        typer.Option(
+            min=0, help="Seconds after an instruction appears in which a press is ignored."
+        ),
     ] = DEFAULT_PRESS_GUARD,
+    robot_timeout: Annotated[
+        float,
+        typer.Option(
+            parser=positive,
+            metavar="SECONDS",
+            help="How long the robot may be out of reach: before a new run starts, and in a "
+            "run before the kit is planned without it.",
+        ),
+    ] = DEFAULT_ROBOT_TIMEOUT,
+    autostart: Annotated[
+        bool,
+        typer.Option(
+            "--autostart", help="Start the first kit at once, not when the worker presses START."
+        ),
+    ] = False,
     fresh: Annotated[
         bool, typer.Option("--fresh", help="Start a new run instead of resuming the last one.")
     ] = False,
@@ -93,24 +116,36 @@ def cell_command(
         bool, typer.Option("--exit-when-done", help="Stop when every kit is done.")
     ] = False,
     verbose: Annotated[bool, typer.Option("--verbose", "-v", help="Log every event.")] = False,
+    durations: DurationsOption = None,
+    worker_model: WorkerModelOption = None,
 ) -> None:
     """Run the live cell: the worker's screen and "done" button, the robot, the online plan."""
+    from cokitting.cell.runner import CellOptions, EmbeddedRobot
+    from cokitting.cell.setup import cell_setup, reachable
+    from cokitting.cli.worker import chosen_durations, read_worker_model
+    from cokitting.execution import SolverPlanner
+    from cokitting.station import StationError
+    from cokitting.store import RunStore, StoreError
+
     try:
         address = parse_robot(robot)
     except ValueError as exc:
         fail(str(exc))
-    for name, value in (("--time-limit", time_limit), ("--speed", speed)):
-        if value <= 0:
-            fail(f"{name}: must be positive, got {value:g}")
-    if press_guard < 0:
-        fail(f"--press-guard: must not be negative, got {press_guard:g}")
-    if not 0 <= port < 65536:
-        fail(f"--port: {port} is not a TCP port")
-    if kits is not None and kits < 1:
-        fail(f"--kits: must be at least 1, got {kits}")
-    station = _station(config)
+    station = station_of(station_file)
+    plans = chosen_durations(station, durations, worker_model)
+    start = None if worker_model is None else read_worker_model(worker_model)
     try:
-        setup = cell_setup(station, mode, kits=kits, seed=seed, press_guard=press_guard)
+        setup = cell_setup(
+            station,
+            mode,
+            kits=kits,
+            seed=seed,
+            press_guard=press_guard,
+            durations=plans,
+            worker_model=start,
+            robot_timeout=robot_timeout,
+            autostart=autostart,
+        )
     except (StationError, ValueError) as exc:
         fail(str(exc))
     try:
@@ -134,7 +169,11 @@ async def _serve(
     exit_when_done: bool,
 ) -> None:
     """Serve until every kit is done (and then, unless told to exit, until stopped). Ctrl-C
-    and SIGTERM stop the cell cleanly: an unfinished run stays in the store, to resume."""
+    and SIGTERM stop the cell cleanly: an unfinished run stays in the store, to resume. A
+    start that cannot be (the port taken, the robot out of reach, the run driven by another
+    coordinator) says why in one line and leaves no run behind."""
+    from cokitting.cell.runner import CellStartError, EmbeddedRobot, LiveCell
+
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for signum in (signal.SIGINT, signal.SIGTERM):
@@ -142,20 +181,22 @@ async def _serve(
     cell = LiveCell(setup, options, store, planner)
     try:
         await cell.start()
-    except ResumeError as exc:
-        await cell.close()
-        fail(f"cannot resume the station's last run: {exc}; start anew with --fresh")
-    except OSError as exc:
-        await cell.close()
-        fail(f"--host/--port: cannot serve on {cell.options.host}:{cell.options.port}: {exc}")
+    except CellStartError as exc:
+        fail(str(exc))
     assert cell.coordinator is not None
     coordinator = cell.coordinator
     what = f"resumed run {cell.resumed}" if cell.resumed else f"run {coordinator.run_id}"
     robot = cell.options.robot
     where = "the embedded simulator" if isinstance(robot, EmbeddedRobot) else robot
     err.print(f"live cell: {what}, {len(cell.setup.kits)} kits, robot: {where}")
+    if coordinator.learned is not None:
+        from cokitting.cli.worker import say_if_nominal
+
+        say_if_nominal(coordinator.learned, cell.setup.worker, cell.setup.station)
     out.print(f"worker's screen: {cell.url}/")
     out.print(f"supervisor:      {cell.url}/supervisor")
+    if coordinator.snapshot().awaiting_start:
+        err.print("the kit starts when the worker presses START on the screen")
     try:
         await _until(stop, cell.wait())
         if coordinator.finished.is_set() and not stop.is_set():
@@ -176,6 +217,8 @@ async def _until(stop: asyncio.Event, awaitable: Coroutine[Any, Any, None]) -> N
 
 
 def _summary(coordinator: Coordinator) -> None:
+    from cokitting.cell.views import Instruction
+
     view = coordinator.supervisor_view()
     if view.worker.instruction == Instruction.FAULT:
         err.print(f"[bold red]the run stopped:[/] {view.worker.message}")
@@ -189,22 +232,24 @@ def _summary(coordinator: Coordinator) -> None:
         )
 
 
-@app.command("robot-sim")
+@commands.command("robot-sim")
 def robot_sim_command(
-    config: Annotated[
-        str | None, typer.Argument(help="Station file (YAML); the bundled station if omitted.")
-    ] = None,
+    station_file: StationArgument = None,
     host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
-    port: Annotated[int, typer.Option(help="Port to listen on.")] = ROBOT_PORT,
-    speed: Annotated[float, typer.Option(help="How many times faster the robot picks.")] = 1.0,
+    port: Annotated[int, typer.Option(min=0, max=65535, help="Port to listen on.")] = ROBOT_PORT,
+    speed: Annotated[
+        float,
+        typer.Option(
+            parser=positive, metavar="FACTOR", help="How many times faster the robot picks."
+        ),
+    ] = 1.0,
 ) -> None:
     """Run the robot controller simulator. Type Enter to press the worker's button; drop,
     garbage, mute, deaf, unmute to rehearse faults; status; quit."""
-    if speed <= 0:
-        fail(f"--speed: must be positive, got {speed:g}")
-    if not 0 <= port < 65536:
-        fail(f"--port: {port} is not a TCP port")
-    station = _station(config)
+    from cokitting.cell.robot_sim import RobotSimulator
+    from cokitting.cell.setup import reachable
+
+    station = station_of(station_file)
     simulator = RobotSimulator(reachable(station), station.rack.length, time_scale=1 / speed)
     _log_to_stderr(True)
     with contextlib.suppress(KeyboardInterrupt):

@@ -3,7 +3,10 @@
 It is fed timestamped events (`events.Event`) and answers with commands
 (`events.Command`); it never sleeps, reads a clock or does I/O, so the simulator's event
 loop and the live cell's wall-clock loop drive the same logic. It asks an injected planner
-for plans and reports everything it decides to an injected recorder.
+for plans and reports everything it decides to an injected recorder. What its plans assume
+of each pick's duration comes from injected `DurationEstimates`: the station's nominal
+durations, or durations learned from recorded picks (`cokitting.learning`), which then see
+the executor's records to learn from.
 
 Executing a plan: each agent follows its own sequence. Its next pick starts when the agent
 is idle and (a) every pick that the plan puts before it and that conflicts with it (same
@@ -17,6 +20,13 @@ Modes: ``human`` (the human changes the box, then picks everything), ``offline``
 per kit, ``F = 1``), ``online`` (as offline, plus a re-plan of the objects not yet started,
 ``F = 0``, when the human ends a pick or the box change, and when the idle robot's next
 pick would cross the pick of a human who is late).
+
+What the live cell tells it besides (offline and online modes re-plan on each, as what can
+be done has changed): the robot's controller took its pick (`RobotStarted`: the pick's
+start), the robot cannot be reached or is back (`RobotUnavailable`, `RobotAvailable`: the
+rest of the kit is planned without it, or with it again; a pick it was given and never
+took goes back to be planned), its pick under way did not reach the box (`RobotPickLost`),
+and the worker's say (`WorkerChose`: an object pinned to an agent for the kit's plans).
 """
 
 from __future__ import annotations
@@ -25,7 +35,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-from cokitting.execution.durations import DurationModel, ceil_ms
+from cokitting.execution.durations import (
+    DurationEstimates,
+    DurationModel,
+    Lognormal,
+    NominalDurations,
+    ceil_ms,
+)
 from cokitting.execution.events import (
     ChangeBox,
     Command,
@@ -33,11 +49,16 @@ from cokitting.execution.events import (
     HumanDone,
     KitDone,
     KitStarted,
+    RobotAvailable,
     RobotDone,
     RobotMoved,
+    RobotPickLost,
+    RobotStarted,
+    RobotUnavailable,
     SetTimer,
     StartPick,
     TimerFired,
+    WorkerChose,
 )
 from cokitting.execution.records import (
     BoxChangeDoneNote,
@@ -135,12 +156,20 @@ class Settings:
 
 @dataclass
 class _Task:
-    """What an agent is doing: a pick of ``object``, or (``object`` None) the box change."""
+    """What an agent is doing: a pick of ``object``, or (``object`` None) the box change.
+
+    ``expected`` is its duration as estimated when it started; ``from_x`` is where the agent
+    was when it was given the task; ``confirmed`` is true once the robot's controller took
+    the pick (`RobotStarted`).
+    """
 
     object: str | None
     start: float
     nominal: float
     x: float
+    expected: Lognormal
+    from_x: float = BOX_X
+    confirmed: bool = False
 
 
 @dataclass(frozen=True)
@@ -185,6 +214,10 @@ def _unusable(instance: Instance, schedule: Schedule) -> str:
     return ""
 
 
+def _other(agent: Agent) -> Agent:
+    return Agent.ROBOT if agent == Agent.HUMAN else Agent.HUMAN
+
+
 def crosses(robot_x: float, human_x: float) -> bool:
     """A robot pick at ``robot_x`` and a human task at ``human_x`` may not overlap in time."""
     return robot_x <= human_x
@@ -199,7 +232,10 @@ class Executor:
         settings: Settings,
         planner: Planner = default_planner,
         recorder: Recorder | None = None,
+        durations: DurationEstimates | None = None,
     ) -> None:
+        """``durations``: what the plans assume of each pick (by default the station's
+        nominal durations, varying by ``settings.human_durations``)."""
         if not kits:
             raise ValueError("a run needs at least one kit")
         if settings.box_change_time < 0:
@@ -208,6 +244,7 @@ class Executor:
         self.settings = settings
         self.planner = planner
         self.recorder: Recorder = recorder if recorder is not None else MemoryRecorder()
+        self.durations: DurationEstimates = durations or NominalDurations(settings.human_durations)
         self._now = float("-inf")
         self._kit = -1
         self._active = False
@@ -217,6 +254,7 @@ class Executor:
         self._robot_x = settings.robot_home_x
         self._timers: set[float] = set()
         self._position: RobotMoved | None = None  # the last position report not recorded
+        self._robot_available = True
         self._reset_kit_state()
 
     def _reset_kit_state(self) -> None:
@@ -228,6 +266,7 @@ class Executor:
         self._box_change_end: float | None = None
         self._plans: list[PlanRecord] = []
         self._plan: _ActivePlan | None = None
+        self._pins: dict[str, Agent] = {}  # the worker's say, for this kit
 
     # ---- state the drivers may look at -------------------------------------------------
 
@@ -251,6 +290,22 @@ class Executor:
         return self._robot_x
 
     @property
+    def robot_available(self) -> bool:
+        """Whether the plans count on the robot (`RobotUnavailable`, `RobotAvailable`)."""
+        return self._robot_available
+
+    @property
+    def box_change_end(self) -> float | None:
+        """When the box of the kit under way was changed (None: not yet, or no kit under
+        way); until then no object may go in."""
+        return self._box_change_end if self._active else None
+
+    @property
+    def pins(self) -> dict[str, Agent]:
+        """The worker's say for the kit under way: object to agent."""
+        return dict(self._pins)
+
+    @property
     def human_x(self) -> float:
         return self._human_x
 
@@ -266,6 +321,10 @@ class Executor:
             self._robot_x = event.x
             self._position = event
             return []
+        if isinstance(event, WorkerChose):  # refused before it is recorded: a person's say
+            problem = self.choice_problem(event.object, event.agent)  # may come too late
+            if problem:
+                raise ExecutionError(f"the worker's say at {t} s: {problem}")
         self._record_input(event)
         match event:
             case KitStarted():
@@ -280,6 +339,16 @@ class Executor:
                     return []
                 self.recorder.record(TimerNote(t, self._kit))
                 return self._advance(t)
+            case RobotStarted():
+                return self._robot_started(t)
+            case RobotPickLost():
+                return self._robot_pick_lost(t)
+            case RobotUnavailable():
+                return self._robot_availability(t, available=False)
+            case RobotAvailable():
+                return self._robot_availability(t, available=True)
+            case WorkerChose(object=object_id, agent=agent):
+                return self._worker_chose(t, object_id, agent)
         raise ExecutionError(f"unknown event {event!r}")
 
     def _record_input(self, event: Event) -> None:
@@ -306,12 +375,15 @@ class Executor:
         self._objects = {o.id: o for o in kit.objects}
         self._pending = set(kit.ids)
         tb = self.settings.box_change_time
-        self._human = _Task(None, t, tb, BOX_X)
+        self._human = _Task(None, t, tb, BOX_X, self.settings.human_durations.around(tb))
         self._human_x = BOX_X
         self.recorder.record(KitStart(self._kit, kit.ids, t))
         self.recorder.record(KitStartedNote(t, self._kit, kit.ids))
         instance = Instance(
-            objects=kit.objects, alpha=self.settings.alpha, box_change_time=tb, first=True
+            objects=self._planned(kit.objects, t),
+            alpha=self.settings.alpha,
+            box_change_time=tb,
+            first=True,
         )
         self._make_plan(t, Cause.KIT_START, instance, hint=None, human_task_end=t + tb)
         return [ChangeBox(t, self._kit, tb), *self._advance(t)]
@@ -339,6 +411,87 @@ class Executor:
         self._robot = None
         self._finish_pick(Agent.ROBOT, task, t)
         return self._advance(t)
+
+    def _robot_started(self, t: float) -> list[Command]:
+        task = self._robot
+        if task is None or task.object is None or task.confirmed:
+            raise ExecutionError(f"the robot's controller took a pick at {t} s, none was given")
+        task.start, task.confirmed = t, True
+        return []
+
+    def _robot_pick_lost(self, t: float) -> list[Command]:
+        if self._robot is None:
+            raise ExecutionError(f"the robot's pick was lost at {t} s, but it had none")
+        self._withdraw(Agent.ROBOT, back=False)  # the flange is where it was reported
+        self._replan_now(t, Cause.ROBOT_PICK_LOST)
+        return self._advance(t)
+
+    def _robot_availability(self, t: float, *, available: bool) -> list[Command]:
+        if available == self._robot_available:
+            return []
+        self._robot_available = available
+        if not self._active:
+            return []
+        robot = self._robot
+        if not available and robot is not None and not robot.confirmed:
+            self._withdraw(Agent.ROBOT)
+        self._replan_now(t, Cause.ROBOT_AVAILABLE if available else Cause.ROBOT_UNAVAILABLE)
+        return self._advance(t)
+
+    def choice_problem(self, object_id: str, agent: Agent) -> str:
+        """Why the worker cannot give ``object_id`` to ``agent`` now (empty when they can)."""
+        if not self._active:
+            return "no kit is under way"
+        obj = self._objects.get(object_id)
+        if obj is None:
+            return f"{object_id} is not in kit {self._kit + 1}"
+        if object_id in self._ended:
+            return f"{object_id} is in the box already"
+        if self.settings.mode == Mode.HUMAN:
+            return "in human mode the worker picks everything"
+        task, other = self._task(agent), self._task(_other(agent))
+        if task is not None and task.object == object_id:
+            return f"{object_id} is being picked by the {agent.value} already"
+        if agent == Agent.ROBOT and not obj.robot_can_pick:
+            return f"the robot cannot pick {object_id}"
+        if agent == Agent.ROBOT and not self._robot_available:
+            return "the robot is unavailable"
+        if other is not None and other.object == object_id:
+            if other.confirmed:
+                return f"the robot has started {object_id}"
+            return ""
+        plan = self._plan
+        planned = [] if plan is None else plan.sequence[agent]
+        if any(p.object == object_id for p in planned):
+            return f"the plan gives {object_id} to the {agent.value} already"
+        return ""
+
+    def _worker_chose(self, t: float, object_id: str, agent: Agent) -> list[Command]:
+        other = self._task(_other(agent))
+        if other is not None and other.object == object_id:
+            self._withdraw(_other(agent))
+        self._pins[object_id] = agent
+        self._replan_now(t, Cause.WORKER_CHOICE)
+        return self._advance(t)
+
+    def _withdraw(self, agent: Agent, *, back: bool = True) -> None:
+        """Take back the pick given to ``agent`` and not made: its object is to plan again;
+        ``back``: the agent is where it was when given it."""
+        task = self._task(agent)
+        assert task is not None and task.object is not None
+        self._pending.add(task.object)
+        if agent == Agent.HUMAN:
+            self._human = None
+            self._human_x = task.from_x
+        else:
+            self._robot = None
+            if back:
+                self._robot_x = task.from_x
+
+    def _replan_now(self, t: float, cause: Cause) -> None:
+        """A re-plan for a change of what can be done, in either mode that plans."""
+        if self.settings.mode != Mode.HUMAN and self._pending:
+            self._replan(t, cause)
 
     def _finish_pick(self, agent: Agent, task: _Task, t: float) -> None:
         assert task.object is not None
@@ -391,7 +544,9 @@ class Executor:
                 continue
             obj = self._objects[pick.object]
             nominal = self._nominal(agent, obj)
-            task = _Task(obj.id, t, nominal, obj.x)
+            expected = self.durations.distribution(agent, obj.id, nominal, t)
+            at = self._human_x if agent == Agent.HUMAN else self._robot_x
+            task = _Task(obj.id, t, nominal, obj.x, expected, from_x=at)
             self._pending.discard(obj.id)
             if agent == Agent.HUMAN:
                 self._human, self._human_x = task, obj.x
@@ -491,10 +646,12 @@ class Executor:
         """Plan the objects not yet started, from the agents' current state (F = 0)."""
         kit = self.kits[self._kit]
         pending = [o.id for o in kit.objects if o.id in self._pending]
-        objects = remaining_objects(kit.objects, pending)
+        objects = self._planned(remaining_objects(kit.objects, pending), t)
         t_rem_h = self._human_remaining(t)
         robot = self._robot
-        t_rem_r = 0.0 if robot is None else ceil_ms(max(robot.start + robot.nominal - t, 0.0))
+        t_rem_r = 0.0
+        if robot is not None:
+            t_rem_r = ceil_ms(max(robot.start + robot.expected.mean - t, 0.0))
         # X_ris^r: the flange's reported position, but never right of the object of the pick
         # under way: a flange on its way out will still reach it, and the interlock keeps
         # the human clear of it until the pick ends.
@@ -525,8 +682,28 @@ class Executor:
         task = self._human
         if task is None or self.settings.human_remaining == HumanRemaining.ZERO:
             return 0.0
-        model = self.settings.human_durations
-        return ceil_ms(model.expected_remaining(task.nominal, t - task.start))
+        return ceil_ms(task.expected.expected_remaining(t - task.start))
+
+    def _planned(self, objects: Sequence[KitObject], t: float) -> tuple[KitObject, ...]:
+        """The objects as a plan made at ``t`` sees them: with the durations it assumes,
+        pinned by the worker's say, and none the robot's while it is unavailable."""
+        planned = []
+        for obj in objects:
+            update: dict[str, object] = {}
+            human = self.durations.planning_duration(Agent.HUMAN, obj.id, obj.human_duration, t)
+            robot = obj.robot_duration
+            if robot is not None:
+                robot = self.durations.planning_duration(Agent.ROBOT, obj.id, robot, t)
+            if (human, robot) != (obj.human_duration, obj.robot_duration):
+                update |= {"human_duration": human, "robot_duration": robot}
+            pin = self._pins.get(obj.id, obj.agent)
+            if not self._robot_available and obj.robot_can_pick:
+                update["robot_can_pick"] = False
+                pin = None if pin == Agent.ROBOT else pin
+            if pin != obj.agent:
+                update["agent"] = pin
+            planned.append(obj.model_copy(update=update) if update else obj)
+        return tuple(planned)
 
     def _hint(self, t: float) -> Schedule | None:
         """The plan being followed, restricted to the objects not started, as of ``t``."""
@@ -555,7 +732,7 @@ class Executor:
         human_task_end: float | None,
     ) -> None:
         fallback = False
-        if self.settings.mode == Mode.HUMAN:
+        if self.settings.mode == Mode.HUMAN or not self._robot_available:
             schedule = human_only_plan(instance)
         else:
             schedule = self.planner(instance, hint)

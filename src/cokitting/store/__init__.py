@@ -2,7 +2,16 @@
 
 from cokitting.store.config import ExperimentTag, RunConfig
 from cokitting.store.errors import StoreError
+from cokitting.store.lease import (
+    LEASE_SECONDS,
+    RENEW_SECONDS,
+    Lease,
+    LeaseHeldError,
+    LeaseLostError,
+    Owner,
+)
 from cokitting.store.runlog import (
+    BoxHoldNote,
     CellEvent,
     CellNote,
     CoordinatorResumedNote,
@@ -17,7 +26,10 @@ from cokitting.store.runlog import (
     PressIgnoredNote,
     PressResult,
     PressSource,
+    RobotHoldingNote,
     RobotJobNote,
+    RobotPickResolvedNote,
+    RobotPickUnknownNote,
     RobotRenumberedNote,
     RobotUnexpectedNote,
     describe,
@@ -32,12 +44,16 @@ from cokitting.store.store import (
     RunSummary,
     RunWriter,
     StoredRun,
+    WorkerPicks,
     default_url,
 )
 
 __all__ = [
     "DEFAULT_URL",
+    "LEASE_SECONDS",
+    "RENEW_SECONDS",
     "SCHEMA_VERSION",
+    "BoxHoldNote",
     "CellEvent",
     "CellNote",
     "CoordinatorResumedNote",
@@ -46,15 +62,22 @@ __all__ = [
     "ExperimentTag",
     "FaultNote",
     "InterlockHoldNote",
+    "Lease",
+    "LeaseHeldError",
+    "LeaseLostError",
     "LinkDownNote",
     "LinkUpNote",
     "LogEntry",
     "Note",
     "OpenMode",
+    "Owner",
     "PressIgnoredNote",
     "PressResult",
     "PressSource",
+    "RobotHoldingNote",
     "RobotJobNote",
+    "RobotPickResolvedNote",
+    "RobotPickUnknownNote",
     "RobotRenumberedNote",
     "RobotUnexpectedNote",
     "RunConfig",
@@ -65,6 +88,7 @@ __all__ = [
     "RunWriter",
     "StoreError",
     "StoredRun",
+    "WorkerPicks",
     "default_url",
     "describe",
 ]

@@ -14,6 +14,7 @@ as the studies' worker processes do. `RunStore.load` reads a run back into its t
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -61,6 +62,16 @@ from cokitting.store.codec import (
 )
 from cokitting.store.config import RunConfig
 from cokitting.store.errors import StoreError
+from cokitting.store.lease import (
+    LEASE_SECONDS,
+    Lease,
+    Owner,
+    acquire,
+    holder,
+    new_lease,
+    release,
+    renew,
+)
 from cokitting.store.legacy import legacy_inputs, legacy_note
 from cokitting.store.migrations import check_known, stored_version, upgrade
 from cokitting.store.runlog import LogEntry, Note, describe
@@ -89,6 +100,7 @@ class RunKind(StrEnum):
 
     SIMULATION = "simulation"  # cokit simulate, cokit demo
     EXPERIMENT = "experiment"  # cokit study experiment
+    WORKER_STUDY = "worker-study"  # cokit study worker
     LIVE = "live"  # cokit cell
 
 
@@ -130,6 +142,51 @@ class RunSummary:
     baseline_id: int | None
     config: RunConfig
     metrics: dict[str, float]
+    worker: str = ""  # whose picks these are ("" before schema 3)
+
+    def to_json(self) -> str:
+        """The run as ``cokit runs --json`` prints it, one line."""
+        return json.dumps(
+            {
+                "id": self.id,
+                "created_at": self.created_at.isoformat(),
+                "kind": self.kind,
+                "mode": self.mode,
+                "station": self.station,
+                "seed": self.seed,
+                "label": self.label,
+                "status": self.status,
+                "kits": self.kits,
+                "baseline": self.baseline_id,
+                "worker": self.worker,
+                "metrics": self.metrics,
+            }
+        )
+
+
+@dataclass(frozen=True)
+class WorkerPicks:
+    """A worker's recorded picks at a station, as columns, in the order they were recorded
+    (by run, then within each run); the robot's picks of those runs too."""
+
+    runs: tuple[int, ...]
+    agents: tuple[Agent, ...]
+    objects: tuple[str, ...]
+    starts: tuple[float, ...]
+    ends: tuple[float, ...]
+    nominals: tuple[float, ...]
+
+    def __len__(self) -> int:
+        return len(self.objects)
+
+    @property
+    def columns(
+        self,
+    ) -> tuple[
+        tuple[Agent, ...], tuple[str, ...], tuple[float, ...], tuple[float, ...], tuple[float, ...]
+    ]:
+        """Agents, objects, starts, ends and nominal durations: what a model learns from."""
+        return self.agents, self.objects, self.starts, self.ends, self.nominals
 
 
 @dataclass(frozen=True)
@@ -238,9 +295,12 @@ class RunStore:
         label: str = "",
         baseline_id: int | None = None,
         status: RunStatus = RunStatus.RUNNING,
+        worker: str = "",
+        lease: tuple[Owner, float] | None = None,
     ) -> RunWriter:
         """Create a run (running, or queued for a writer to start later) and return the
-        recorder that fills it in."""
+        recorder that fills it in; ``worker`` is whose picks it records; ``lease``: (its
+        owner, now), the run is created held."""
         self._writable()
         row = RunRow(
             created_at=_now(),
@@ -253,6 +313,8 @@ class RunStore:
             note="",
             config=config.model_dump(mode="json", exclude_none=True),
             baseline_id=baseline_id,
+            worker=worker,
+            lease=None if lease is None else new_lease(*lease),
         )
         with Session(self.engine) as session:
             session.add(row)
@@ -289,6 +351,33 @@ class RunStore:
         for run_id in running:
             RunWriter(self.engine, run_id).fail(note)
 
+    # ---- the lease of a live run (`lease`) --------------------------------------------
+
+    def acquire_lease(
+        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+    ) -> Lease | None:
+        """Take the run over for ``owner``; `LeaseHeldError` says who holds it, if anyone.
+        Returns the run-out lease of another coordinator it took over, if any."""
+        self._writable()
+        return acquire(self.engine, run_id, owner, now, seconds)
+
+    def renew_lease(
+        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+    ) -> None:
+        """The holder's heartbeat; `LeaseLostError` if the run was taken over."""
+        self._writable()
+        renew(self.engine, run_id, owner, now, seconds)
+
+    def release_lease(self, run_id: int, owner: Owner) -> None:
+        self._writable()
+        release(self.engine, run_id, owner)
+
+    def lease(self, run_id: int, now: float | None = None) -> Lease | None:
+        """The run's lease, if one is alive (at ``now``, Unix seconds)."""
+        if "lease" not in self._columns.get(RunRow.__tablename__, set()):
+            return None
+        return holder(self.engine, run_id, now)
+
     def set_baseline(self, run_id: int, baseline_id: int) -> None:
         self._writable()
         with Session(self.engine) as session:
@@ -298,6 +387,12 @@ class RunStore:
 
     # ---- reading -----------------------------------------------------------------------
 
+    @property
+    def _has_workers(self) -> bool:
+        """Whether the store records each run's worker (schema 3 on; a store opened to read
+        is not upgraded)."""
+        return "worker" in self._columns.get(RunRow.__tablename__, set())
+
     def _read(self, table: type[Base]) -> Select[Any]:
         return _select(table, self._columns.get(table.__tablename__, set()))
 
@@ -306,6 +401,51 @@ class RunStore:
         with Session(self.engine) as session:
             rows = session.execute(self._read(RunRow).order_by(RunRow.id.desc())).mappings()
             return [self._summary(session, row) for row in rows.all()]
+
+    def workers(self, station: str | None = None) -> list[str]:
+        """The workers with recorded runs (at ``station``), in the order they first came."""
+        query = select(RunRow.worker).where(RunRow.worker.is_not(None), RunRow.worker != "")
+        if station is not None:
+            query = query.where(RunRow.station == station)
+        if not self._has_workers:
+            return []
+        with Session(self.engine) as session:
+            names = session.scalars(query.order_by(RunRow.id)).all()
+        return list(dict.fromkeys(n for n in names if n is not None))
+
+    def worker_picks(
+        self, worker: str, station: str, *, before_run: int | None = None
+    ) -> WorkerPicks:
+        """Every pick recorded in the runs of ``worker`` at ``station`` (of runs before
+        ``before_run`` only, when given), the robot's included, in the order recorded."""
+        query = (
+            select(
+                PickRow.run_id,
+                PickRow.agent,
+                PickRow.object,
+                PickRow.start,
+                PickRow.end,
+                PickRow.nominal_duration,
+            )
+            .join(RunRow, RunRow.id == PickRow.run_id)
+            .where(RunRow.worker == worker, RunRow.station == station)
+            .order_by(PickRow.run_id, PickRow.id)
+        )
+        if before_run is not None:
+            query = query.where(RunRow.id < before_run)
+        rows: Sequence[Any] = []
+        if self._has_workers:
+            with self.engine.connect() as connection:  # rows as tuples: no ORM per row
+                rows = connection.execute(query).all()
+        columns = list(zip(*rows, strict=True)) if rows else [()] * 6
+        return WorkerPicks(
+            runs=tuple(columns[0]),
+            agents=tuple(Agent(a) for a in columns[1]),
+            objects=tuple(columns[2]),
+            starts=tuple(columns[3]),
+            ends=tuple(columns[4]),
+            nominals=tuple(columns[5]),
+        )
 
     def summary(self, run_id: int) -> RunSummary:
         with Session(self.engine) as session:
@@ -385,6 +525,7 @@ class RunStore:
             baseline_id=row["baseline_id"],
             config=config,
             metrics=metrics,
+            worker=row.get("worker") or "",
         )
 
 
