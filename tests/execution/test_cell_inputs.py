@@ -129,11 +129,28 @@ def test_the_worker_gives_the_pick_shown_to_the_robot_and_takes_the_robots_next(
     assert run.pins == {taken: Agent.HUMAN}
     choice = recorder.plans[-1]
     assert choice.cause == Cause.WORKER_CHOICE
-    assert choice.instance.object(taken).model_dump().get("agent", "human") == "human"
+    assert choice.instance.object(taken).agent == Agent.HUMAN  # the say is the plan's pin
+    assert choice.schedule.pick(taken).agent == Agent.HUMAN
     with pytest.raises(ExecutionError, match="the worker's say"):
         run.feed(WorkerChose(1.6, "1", Agent.ROBOT))
     worker_choices = [r for r in recorder.inputs if isinstance(r.event, WorkerChose)]
     assert worker_choices == [InputRecord(0, WorkerChose(1.5, taken, Agent.HUMAN))]
+
+
+def test_a_robot_pin_waits_while_the_robot_is_out_of_reach() -> None:
+    pinned = tuple(
+        o.model_copy(update={"agent": Agent.ROBOT}) if o.id == "9" else o for o in OBJECTS
+    )
+    recorder = MemoryRecorder()
+    run = Executor([Kit(pinned)], SETTINGS, PLANNER, recorder)
+    run.feed(KitStarted(0.0))
+    assert recorder.plans[-1].schedule.pick("9").agent == Agent.ROBOT
+    run.feed(RobotUnavailable(0.2))
+    without = recorder.plans[-1].instance
+    assert all(o.agent is None and not o.robot_can_pick for o in without.objects)
+    assert recorder.plans[-1].schedule.pick("9").agent == Agent.HUMAN
+    run.feed(RobotAvailable(0.4))
+    assert recorder.plans[-1].instance.object("9").agent == Agent.ROBOT  # the pin holds again
 
 
 def test_in_human_mode_the_worker_has_no_say() -> None:
