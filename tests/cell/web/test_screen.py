@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -289,12 +290,25 @@ def test_phone_and_tablet_layouts(
     assert len(list(screens.glob("*-portrait.png"))) >= 4
 
 
+def said(supervisor: Any, verb: str) -> str:
+    """The object of the worker's say ``verb`` once the supervisor's event list shows it (the
+    button's object may change between reading and clicking it: the list says which)."""
+    text = f"the worker {verb} "
+    supervisor.wait_for_function(
+        "text => document.getElementById('events').textContent.includes(text)", arg=text
+    )
+    events = supervisor.inner_text("#events")
+    found = re.search(re.escape(text) + r"(\S+)", events)
+    assert found is not None, events
+    return found.group(1)
+
+
 def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Path) -> None:
     """ "Robot, take it" gives the pick shown to the robot; "I'll take it" takes the robot's
     next one: each re-plans at once, and is in the store and the supervisor's events."""
     setup = cell_setup(station, Mode.ONLINE, kits=2, press_guard=0.0, autostart=True)
     store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
-    with CellThread(setup, station, store, speed=1.0) as cell:
+    with CellThread(setup, station, store, speed=0.5) as cell:
         supervisor = page.context.new_page()
         supervisor.goto(cell.url + "/supervisor")
         page.goto(cell.url + "/")
@@ -304,32 +318,30 @@ def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Pa
             page.wait_for_function(NEXT_INSTRUCTION, arg=token)
             instruction, token, _ = shown(page)
             assert instruction not in ("finished", "fault"), "no say was offered"
-            if "robot" not in chosen and page.is_visible("#give"):
-                chosen["robot"] = page.inner_text("#object")
-                page.click("#give")  # the robot takes the pick shown
-                page.wait_for_function(
-                    "o => document.getElementById('object').textContent !== o "
-                    "|| document.body.dataset.instruction !== 'pick'",
-                    arg=chosen["robot"],
-                )
-                continue
+            # "I'll take it" first: the robot's next pick is offered only until it starts,
+            # and a kit may have none left once the robot has been given a pick.
             if "human" not in chosen and page.is_visible("#take"):
                 taken = page.inner_text("#take").removeprefix("I'll take ")
-                chosen["human"] = taken
                 page.click("#take")  # the worker takes the robot's next pick
                 page.wait_for_function(
                     "t => { const b = document.getElementById('take');"
                     " return b.hidden || b.textContent !== `I'll take ${t}`; }",
                     arg=taken,
                 )
+                chosen["human"] = said(supervisor, "took")
                 token = ""  # the pick shown may stay: look again at once
                 continue
+            if "robot" not in chosen and page.is_visible("#give"):
+                given = page.inner_text("#object")
+                page.click("#give")  # the robot takes the pick shown
+                page.wait_for_function(
+                    "o => document.getElementById('object').textContent !== o "
+                    "|| document.body.dataset.instruction !== 'pick'",
+                    arg=given,
+                )
+                chosen["robot"] = said(supervisor, "gave")
+                continue
             page.click("#done")
-        for verb, agent in (("gave", "robot"), ("took", "human")):
-            supervisor.wait_for_function(
-                "text => document.getElementById('events').textContent.includes(text)",
-                arg=f"the worker {verb} {chosen[agent]}",
-            )
         supervisor.close()
         run_id = cell.cell.coordinator.run_id or 0
     stored = store.load(run_id)
