@@ -4,8 +4,9 @@ and of kinds it was not designed for; and a kit one object larger refused by nam
 
 Every solve runs in a fresh interpreter, so that its peak memory (the process's maximum
 resident set, `resource.getrusage`, which counts the solvers' own C++ memory as well) is its
-own. The wall time is the `solve()` call's, end to end; the ratio is that time over the
-limit. The load average is printed with the table.
+own. The wall time is the `solve()` call's, end to end (the backend's solver library loaded
+before, as a cell or a study loads it once); the ratio is that time over the limit. The
+load average is printed with the table.
 
     python benchmarks/limits.py              # every family, both backends, 0.5 s and 10 s
     python benchmarks/limits.py --quick      # a smoke run: small kits, no publishing
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import random
 import resource
 import subprocess
@@ -26,16 +28,17 @@ from typing import Any
 from _tables import markdown_table, published
 from cokitting.bounds import MAX_KIT_OBJECTS, MAX_PICK_SECONDS, MAX_STRAIN
 from cokitting.model import Instance, InstanceError, KitObject, parse_instance
-from cokitting.scheduling import solve
-from cokitting.scheduling.generate import random_instance
+from cokitting.scheduling import backend, solve
+from cokitting.scheduling.generate import Family, family_instance
 
 #: The memory a solve at the maximum size must stay within (peak resident set).
 MEMORY_LIMIT_MB = 512
 #: The limits: the live cell's per plan, and the default of `cokit schedule`.
 TIME_LIMITS = (0.5, 10.0)
 SOLVERS = ("cpsat", "milp")
-#: The solve may overrun its limit by this much (reading the result, the interpreter).
-OVERRUN = 1.25
+#: How far past its limit a solve may return, seconds: CP-SAT stops within a few tens of ms;
+#: the MILP's HiGHS answers its interrupt less promptly (the scheduler's overrun table).
+OVERRUN_ALLOWED = {"cpsat": 0.25, "milp": 1.0}
 
 
 def _objects(
@@ -88,7 +91,9 @@ def _fast_robot(rng: random.Random, k: int) -> dict[str, Any]:
 
 
 FAMILIES: dict[str, Callable[[random.Random, int], Instance]] = {
-    "generator (thesis kind)": lambda rng, n: random_instance(rng, n, first=True, alpha=0.8),
+    "generator: thesis": lambda rng, n: family_instance(Family.THESIS, rng, n, first=True),
+    "generator: packing order": lambda rng, n: family_instance(Family.PACKING, rng, n),
+    "generator: pinned": lambda rng, n: family_instance(Family.PINNED, rng, n),
     "long picks (to 1 h, 1 ms grid)": lambda rng, n: _instance(_objects(rng, n, _long_picks)),
     "one spot on the rack": lambda rng, n: _instance(_objects(rng, n, _one_spot)),
     "no time grid, any strain": lambda rng, n: _instance(_objects(rng, n, _no_grid), 0.3),
@@ -99,6 +104,7 @@ FAMILIES: dict[str, Callable[[random.Random, int], Instance]] = {
 def measure(family: str, n: int, solver: str, limit: float) -> dict[str, Any]:
     """One solve in this process (a fresh one): its figures."""
     instance = FAMILIES[family](random.Random(n), n)
+    backend(solver)  # its solver library loaded once per process, as in a cell, before timing
     started = time.perf_counter()
     schedule = solve(instance, solver=solver, time_limit=limit)
     wall = time.perf_counter() - started
@@ -141,7 +147,8 @@ def main() -> None:
         return
     n = 20 if args.quick else MAX_KIT_OBJECTS
     rows = []
-    worst_ratio, worst_memory = 0.0, 0.0
+    worst_overrun = dict.fromkeys(SOLVERS, -math.inf)
+    worst_memory = 0.0
     with published("limits", enabled=not args.quick):
         print(f"### A kit of {n} objects (the maximum) within its time limit\n")
         for family in FAMILIES:
@@ -149,7 +156,7 @@ def main() -> None:
                 for limit in TIME_LIMITS:
                     got = in_fresh_process(family, n, solver, limit)
                     ratio = got["wall"] / limit
-                    worst_ratio = max(worst_ratio, ratio)
+                    worst_overrun[solver] = max(worst_overrun[solver], got["wall"] - limit)
                     worst_memory = max(worst_memory, got["peak_mb"])
                     objective = "—" if got["objective"] is None else f"{got['objective']:.3f}"
                     wall, peak = f"{got['wall']:.2f}", f"{got['peak_mb']:.0f}"
@@ -159,13 +166,19 @@ def main() -> None:
                   "objective (human alone: 1)", "peak memory [MB]"]  # fmt: skip
         print(markdown_table(header, rows))
         print()
+        overruns = ", ".join(
+            f"{solver} {1000 * worst_overrun[solver]:+.0f} ms (allowed "
+            f"+{1000 * OVERRUN_ALLOWED[solver]:.0f} ms)"
+            for solver in SOLVERS
+        )
         print(
-            f"Worst wall / limit {worst_ratio:.2f} (allowed {OVERRUN:g}); worst peak memory "
-            f"{worst_memory:.0f} MB (stated limit {MEMORY_LIMIT_MB} MB)."
+            f"Worst overrun of the limit: {overruns}; worst peak memory {worst_memory:.0f} MB "
+            f"(stated limit {MEMORY_LIMIT_MB} MB)."
         )
         print(f"\nA kit of {n + 1} objects: `{refusal(n + 1)[:120]}`")
-    if worst_ratio > OVERRUN or worst_memory > MEMORY_LIMIT_MB:
-        sys.exit(f"over the bounds: wall/limit {worst_ratio:.2f}, {worst_memory:.0f} MB")
+    over = [s for s in SOLVERS if worst_overrun[s] > OVERRUN_ALLOWED[s]]
+    if over or worst_memory > MEMORY_LIMIT_MB:
+        sys.exit(f"over the bounds: {over or 'memory'} ({worst_memory:.0f} MB)")
 
 
 if __name__ == "__main__":
