@@ -41,6 +41,7 @@ import functools
 import logging
 from collections import deque
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 from sqlalchemy.exc import SQLAlchemyError
@@ -63,6 +64,7 @@ from cokitting.cell.link import (
     RobotLink,
     RobotRefused,
 )
+from cokitting.cell.recording import PatientWriter, StoreState
 from cokitting.cell.resume import MissingOnly, ReplayPlanner, ResumeError
 from cokitting.cell.setup import CellSetup
 from cokitting.cell.snapshot import (
@@ -210,7 +212,24 @@ class _Wake:
     """Nothing happened; look whether a kit is to be started (after a start or resume)."""
 
 
-_Input = _Press | _Choice | _Resolve | _Timer | _RobotTimeout | _LeaseDue | _Wake | LinkEvent
+@dataclass(frozen=True)
+class _StoreReport:
+    """How the run's recording is doing changed (from the writer's thread)."""
+
+    state: StoreState
+
+
+_Input = (
+    _Press
+    | _Choice
+    | _Resolve
+    | _Timer
+    | _RobotTimeout
+    | _LeaseDue
+    | _Wake
+    | _StoreReport
+    | LinkEvent
+)
 
 
 @dataclass
@@ -219,7 +238,7 @@ class _Batch:
     the input is taken in: a press costs one commit, not one per record, and an input and
     what it led to are in the store together or not at all."""
 
-    writer: RunWriter
+    writer: PatientWriter
     records: list[Record] = field(default_factory=list)
 
     def record(self, record: Record, /) -> None:
@@ -264,7 +283,7 @@ class Coordinator:
         self.owner = owner or Owner.this_process()
         self.lease_seconds = lease_seconds
         self.executor: Executor | None = None
-        self.writer: RunWriter | None = None
+        self.writer: PatientWriter | None = None
         self.learned: LearnedDurations | None = None  # the plans' durations, when learned
         self._batch: _Batch | None = None
         self.clock = RunClock(self.time_source.time(), self.time_source)
@@ -274,6 +293,13 @@ class Coordinator:
         self._kits_done: list[KitRecord] = []
         self._inputs: asyncio.Queue[_Input] = asyncio.Queue()
         self._feeding = asyncio.Lock()
+        # The executor runs on a thread of its own: nothing else (a chart, a request, the
+        # store) waits in line with it.
+        self._executor_thread = ThreadPoolExecutor(1, thread_name_prefix="executor")
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._store = StoreState()
+        self._over = False  # the run finished or failed
+        self._renewing: asyncio.Task[None] | None = None
         self._tasks: list[asyncio.Task[None]] = []
         self._timers: dict[float, Timer] = {}
         self._robot_timer: Timer | None = None
@@ -311,6 +337,7 @@ class Coordinator:
     async def start(self) -> None:
         """Begin the run (or resume it: `StartError` if another coordinator drives it, or
         `ResumeError` if it does not replay), and start the first kit (on START)."""
+        self._loop = asyncio.get_running_loop()
         if self.resume_id is None:
             await asyncio.to_thread(self._begin)
         else:
@@ -331,16 +358,21 @@ class Coordinator:
             for handle in (*self._timers.values(), self._robot_timer, self._lease_timer):
                 if handle is not None:
                     handle.cancel()
-            for task in self._tasks:
-                task.cancel()
-        for task in self._tasks:
-            with contextlib.suppress(asyncio.CancelledError):
-                await task
+            for task in (*self._tasks, self._renewing):
+                if task is not None:
+                    task.cancel()
+        for task in (*self._tasks, self._renewing):
+            if task is not None:
+                with contextlib.suppress(asyncio.CancelledError):
+                    await task
         self._tasks.clear()
         await self.link.close()
-        if self.writer is not None and not self.finished.is_set():
+        if self.writer is not None and not self._over:
             self._note(CoordinatorStoppedNote(*self._stamp()))
+        if self.writer is not None:
+            await asyncio.to_thread(self.writer.close, self.setup.store_patience)
         await asyncio.to_thread(self._release_lease)
+        self._executor_thread.shutdown(wait=False)
 
     async def settled(self) -> None:
         """Wait until every input so far, the link's reports included, has been handled
@@ -348,6 +380,10 @@ class Coordinator:
         while True:
             await self.link.events.join()
             await self._inputs.join()
+            if self._renewing is not None:
+                await self._renewing
+            if self.writer is not None:
+                await asyncio.to_thread(self.writer.flush)
             if self.link.events.empty() and self._inputs.empty():
                 return
 
@@ -373,15 +409,17 @@ class Coordinator:
 
     def _begin(self) -> None:
         self.learned = self._learned_durations(self.setup.config, self.setup.worker, None)
-        self.writer = self.store.begin(
-            kind=RunKind.LIVE,
-            mode=self.setup.settings.mode,
-            station=self.setup.station,
-            config=self.setup.config.model_copy(update={"epoch": self.clock.epoch}),
-            seed=self.setup.config.seed,
-            label="live cell",
-            worker=self.setup.worker,
-            lease=(self.owner, self.time_source.time()),
+        self.writer = self._patient(
+            self.store.begin(
+                kind=RunKind.LIVE,
+                mode=self.setup.settings.mode,
+                station=self.setup.station,
+                config=self.setup.config.model_copy(update={"epoch": self.clock.epoch}),
+                seed=self.setup.config.seed,
+                label="live cell",
+                worker=self.setup.worker,
+                lease=(self.owner, self.time_source.time()),
+            )
         )
         self._leased = True
         self._batch = _Batch(self.writer)
@@ -412,13 +450,15 @@ class Coordinator:
         try:
             self._replay(run_id, stored, taken_from="" if taken is None else taken.owner.name)
         except BaseException:
+            if self.writer is not None:  # what the replay found missing is stored still
+                self.writer.close(self.setup.store_patience)
             self._release_lease()
             raise
 
     def _replay(self, run_id: int, stored: StoredRun, taken_from: str) -> None:
         assert stored.summary.config.epoch is not None
         self.clock = RunClock(stored.summary.config.epoch, self.time_source)
-        self.writer = self.store.writer(run_id)
+        self.writer = self._patient(self.store.writer(run_id))
         if stored.inputs_derived:  # a run of schema 1: its inputs are recorded from now on
             self.writer.record_all(stored.inputs)
         self._batch = _Batch(self.writer)
@@ -481,6 +521,12 @@ class Coordinator:
             functools.partial(self._inputs.put_nowait, _LeaseDue()),
         )
 
+    def _keep_lease(self) -> None:
+        """Renew the lease beside the inputs, not in their line: a store that stalls
+        delays the renewal, never a press."""
+        if self._renewing is None or self._renewing.done():
+            self._renewing = asyncio.create_task(self._renew_lease(), name="lease")
+
     async def _renew_lease(self) -> None:
         if not self._leased or self.writer is None:
             return
@@ -496,6 +542,7 @@ class Coordinator:
             self._leased = False
             log.error("%s", exc)
             self._set_fault("another coordinator took this run over", detail=str(exc))
+            self._publish()
             return
         except StoreError:  # the store is down for now: try again, and say so in the log
             log.exception("could not renew the lease of run %s", self.writer.run_id)
@@ -562,7 +609,10 @@ class Coordinator:
 
     async def _handle(self, item: _Input) -> None:
         if isinstance(item, _LeaseDue):
-            await self._renew_lease()
+            self._keep_lease()
+            return
+        if isinstance(item, _StoreReport):
+            self._on_store(item.state)
             return
         if self._fault or self.executor is None:
             _answer(item, refused=f"the cell stopped: {self._fault}")
@@ -728,7 +778,10 @@ class Coordinator:
         """Feed the executor (off the event loop: it may plan) and take in its commands."""
         assert self.executor is not None
         async with self._feeding:
-            commands = await asyncio.to_thread(self._feed_and_record, event)
+            loop = asyncio.get_running_loop()
+            commands = await loop.run_in_executor(
+                self._executor_thread, self._feed_and_record, event
+            )
             self._take_in(say=True)
             timers: set[float] = set()
             self._apply(event, commands, timers)
@@ -871,6 +924,34 @@ class Coordinator:
 
     # ---- recording ---------------------------------------------------------------------
 
+    def _patient(self, writer: RunWriter) -> PatientWriter:
+        """The run's writer, on a thread of its own; it reports to the inputs' queue."""
+        loop = self._loop
+
+        def report(state: StoreState) -> None:
+            if loop is not None and not loop.is_closed():
+                loop.call_soon_threadsafe(self._inputs.put_nowait, _StoreReport(state))
+
+        return PatientWriter(writer, self.setup.store_patience, report)
+
+    def _on_store(self, state: StoreState) -> None:
+        """The store refuses to record for now (said, the run goes on), records again, or
+        has refused for longer than the patience (the run stops)."""
+        before, self._store = self._store, state
+        if state.failed:
+            patience = self.setup.store_patience
+            self._set_fault(
+                "the run store could not record what happened",
+                detail=f"{state.problem} (for more than {patience:g} s)",
+            )
+        elif state.delayed and not before.delayed:
+            self._log_line(
+                f"the run store refuses to record for now ({state.problem}): trying again, "
+                "the entries held in order"
+            )
+        elif before.delayed and not state.delayed:
+            self._log_line(f"the run store records again ({before.delayed:.1f} s delayed)")
+
     def _stamp(self) -> tuple[float, int]:
         """The time and kit a note of the coordinator's takes: now, the kit under way."""
         kit = max(self.executor.kit, 0) if self.executor is not None else 0
@@ -881,10 +962,7 @@ class Coordinator:
         self._log_line(describe(note), note.time)
         if self.writer is None or self.executor is None or not self._leased:
             return
-        try:
-            self.writer.record(note)
-        except Exception:  # the store failing must not stop the cell; the log keeps it
-            log.exception("could not record %s", note)
+        self.writer.record(note)
 
     def _log_line(self, line: str, stamp: float | None = None) -> None:
         """A line of the supervisor's event list (and of the log), at ``stamp`` or now."""
@@ -893,11 +971,19 @@ class Coordinator:
         log.info(line)
 
     def _finish_run(self) -> None:
-        if self.writer is not None:
-            self.writer.finish()
+        """Every kit is done: `finished` is set once that is stored."""
+        self._over = True
         self._human = None
-        self.finished.set()
         self._log_line("every kit is done")
+        loop = self._loop
+        if self.writer is None or loop is None:
+            self.finished.set()
+            return
+
+        def stored() -> None:
+            loop.call_soon_threadsafe(self.finished.set)
+
+        self.writer.finish(done=stored)
 
     def _set_fault(self, reason: str, *, detail: str = "") -> None:
         """Stop the run: ``reason`` in plain words for the worker, ``detail`` (the error
@@ -905,12 +991,12 @@ class Coordinator:
         if self._fault:
             return
         self._fault = reason
+        self._over = True
         self._human = None
         log.error("fault: %s%s", reason, f" ({detail})" if detail else "")
         self._note(FaultNote(*self._stamp(), reason, detail))
         if self.writer is not None and self._leased:
-            with contextlib.suppress(Exception):
-                self.writer.fail(f"{reason}: {detail}" if detail else reason)
+            self.writer.fail(f"{reason}: {detail}" if detail else reason)
         self.finished.set()
 
     # ---- views -------------------------------------------------------------------------
@@ -965,6 +1051,7 @@ class Coordinator:
             may_give=self._may_give() if running else None,
             may_take=self._may_take() if running else None,
             owner=self.owner.name,
+            store_delayed=self._store.delayed,
         )
 
     def _learned_worker(self, kit: int) -> LearnedWorker | None:
@@ -1026,14 +1113,6 @@ class Coordinator:
     def supervisor_view(self) -> SupervisorView:
         """The supervisor's screen, as of now."""
         return views.supervisor_view(self.snapshot())
-
-    async def gantt_svg(self) -> str:
-        """The live Gantt chart of the kit under way, drawn off the event loop (for reports
-        and tools: the supervisor's page draws its own from `views.chart`; matplotlib is
-        imported only when this is asked for, not when the cell starts)."""
-        from cokitting.cell.gantt import kit_so_far, live_gantt_svg  # noqa: PLC0415
-
-        return await asyncio.to_thread(live_gantt_svg, kit_so_far(self.snapshot()))
 
 
 def _unversioned(view: WorkerView) -> WorkerView:

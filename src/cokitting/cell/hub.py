@@ -5,16 +5,20 @@ from __future__ import annotations
 import asyncio
 from typing import Generic, TypeVar
 
-T = TypeVar("T")
+from pydantic import BaseModel
+
+T = TypeVar("T", bound=BaseModel)
 
 
 class Hub(Generic[T]):
-    """The latest value and a stream of its changes; a slow reader skips to the latest."""
+    """The latest value and a stream of its changes; a slow reader skips to the latest.
+    Its JSON is made once per version, however many readers send it."""
 
     def __init__(self, value: T) -> None:
         self._value = value
         self._version = 0
         self._changed = asyncio.Event()
+        self._encoded: tuple[int, str] | None = None
 
     @property
     def value(self) -> T:
@@ -36,3 +40,9 @@ class Hub(Generic[T]):
             except TimeoutError:
                 return None
         return self._version, self._value
+
+    def encoded(self) -> str:
+        """The JSON of the latest value."""
+        if self._encoded is None or self._encoded[0] != self._version:
+            self._encoded = (self._version, self._value.model_dump_json())
+        return self._encoded[1]

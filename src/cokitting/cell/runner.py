@@ -26,6 +26,8 @@ from cokitting.cell.resume import ResumeError
 from cokitting.cell.robot_sim import Reachable, RobotSimulator
 from cokitting.cell.setup import CellSetup
 from cokitting.cell.web.app import create_app
+from cokitting.cell.web.charts import ChartDrawer
+from cokitting.cell.web.guard import WebAccess
 from cokitting.execution import Planner
 from cokitting.store import LeaseHeldError, Owner, RunStore, StoreError
 
@@ -57,6 +59,8 @@ class CellOptions:
     port: int = 8000
     fresh: bool = False  # do not resume the station's unfinished live run
     timing: DriverTiming = field(default_factory=DriverTiming)
+    allowed_hosts: tuple[str, ...] = ()  # host names the screens are reached by, besides
+    # the loopback's and ``host``
 
 
 def listening_socket(host: str, port: int) -> socket.socket:
@@ -112,6 +116,7 @@ class LiveCell:
         self.coordinator: Coordinator | None = None
         self.server: uvicorn.Server | None = None
         self.resumed: int | None = None
+        self.charts = ChartDrawer()
         self._serving: asyncio.Task[None] | None = None
 
     @property
@@ -170,8 +175,9 @@ class LiveCell:
             raise CellStartError(
                 f"cannot resume the station's last run: {exc}; start anew with --fresh"
             ) from None
+        access = WebAccess(self.options.host, self.options.allowed_hosts)
         config = uvicorn.Config(
-            create_app(self.coordinator),
+            create_app(self.coordinator, access, self.charts),
             host=self.options.host,
             port=self.options.port,
             log_level="warning",
@@ -240,3 +246,4 @@ class LiveCell:
             await self.driver.close()
         if self.simulator is not None:
             await self.simulator.close()
+        self.charts.close()

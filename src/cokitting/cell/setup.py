@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from cokitting.cell.protocol import valid_object_id
 from cokitting.cell.rack import RackLayout, RackSlot
+from cokitting.cell.recording import DEFAULT_STORE_PATIENCE
 from cokitting.cell.robot_sim import Reachable
 from cokitting.execution import Kit, Mode, PlanDurations, Settings
 from cokitting.learning import LearnedDurations, WorkerDocument, document, starting_model
@@ -28,6 +29,8 @@ class CellSetup:
     to be fitted from the worker's recorded picks, or an exported model's.
     ``robot_timeout`` is how long the robot may be out of reach before the kit is planned
     without it; ``autostart``: the first kit starts at once, not on the worker's START.
+    ``store_patience`` is how long the run store may refuse the run's writes (locked,
+    busy) before the run is failed.
     """
 
     station: str
@@ -40,6 +43,7 @@ class CellSetup:
     learned: LearnedDurations | None = None
     robot_timeout: float = DEFAULT_ROBOT_TIMEOUT
     autostart: bool = False
+    store_patience: float = DEFAULT_STORE_PATIENCE
 
 
 def rack_layout(station: Station) -> RackLayout:
@@ -71,6 +75,7 @@ def cell_setup(
     worker_model: tuple[WorkerDocument, LearnedDurations] | None = None,
     robot_timeout: float = DEFAULT_ROBOT_TIMEOUT,
     autostart: bool = False,
+    store_patience: float = DEFAULT_STORE_PATIENCE,
 ) -> CellSetup:
     """The live run of ``station``: its kit orders (``kits`` of them, drawn with ``seed`` when
     they are random), the executor's settings and the rack; `StationError` if an object's
@@ -115,4 +120,5 @@ def cell_setup(
         learned=learned,
         robot_timeout=robot_timeout,
         autostart=autostart,
+        store_patience=store_patience,
     )

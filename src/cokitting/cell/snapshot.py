@@ -135,3 +135,4 @@ class CellSnapshot:
     may_give: str | None = None  # the worker's pick the robot may take ("Robot, take it")
     may_take: str | None = None  # the robot's pick not started the worker may take
     owner: str = ""  # the coordinator driving the run (its lease)
+    store_delayed: float = 0.0  # seconds the store has refused the run's writes (0: it takes them)

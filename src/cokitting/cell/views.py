@@ -251,6 +251,8 @@ def worker_view(cell: CellSnapshot) -> WorkerView:
         message += " The robot is offline; reconnecting."
         if not cell.robot_available:
             message += " Its picks are planned for you meanwhile."
+    if cell.store_delayed and instruction not in (Instruction.FINISHED, Instruction.FAULT):
+        message += " Recording is delayed (the run store is busy): carry on, nothing is lost."
     label = ""
     if object_id is not None:
         with contextlib.suppress(KeyError):

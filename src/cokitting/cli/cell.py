@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from cokitting.cell.recording import DEFAULT_STORE_PATIENCE
 from cokitting.cell.setup import DEFAULT_PRESS_GUARD, DEFAULT_ROBOT_TIMEOUT
 from cokitting.cli.app import DbOption, StationArgument, commands, fail, positive, station_of
 from cokitting.cli.console import err, out
@@ -68,6 +69,14 @@ def cell_command(
         str, typer.Option(help="sim (the embedded controller simulator) or HOST:PORT.")
     ] = "sim",
     host: Annotated[str, typer.Option(help="Address the screens are served on.")] = "127.0.0.1",
+    allow_host: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME",
+            help="A host name the screens are reached by, besides 127.0.0.1, localhost and "
+            "--host (repeatable); requests naming any other are refused.",
+        ),
+    ] = None,
     port: Annotated[
         int, typer.Option(min=0, max=65535, help="Port the screens are served on.")
     ] = 8000,
@@ -103,6 +112,15 @@ def cell_command(
             "run before the kit is planned without it.",
         ),
     ] = DEFAULT_ROBOT_TIMEOUT,
+    store_patience: Annotated[
+        float,
+        typer.Option(
+            parser=positive,
+            metavar="SECONDS",
+            help="How long the run store may refuse to record (locked, busy) before the run "
+            "is failed; meanwhile the run goes on and its records are held in order.",
+        ),
+    ] = DEFAULT_STORE_PATIENCE,
     autostart: Annotated[
         bool,
         typer.Option(
@@ -145,6 +163,7 @@ def cell_command(
             worker_model=start,
             robot_timeout=robot_timeout,
             autostart=autostart,
+            store_patience=store_patience,
         )
     except (StationError, ValueError) as exc:
         fail(str(exc))
@@ -153,7 +172,13 @@ def cell_command(
     except StoreError as exc:
         fail(str(exc))
     robot_option = address or EmbeddedRobot(reachable(station), station.rack.length, speed)
-    options = CellOptions(robot=robot_option, host=host, port=port, fresh=fresh)
+    options = CellOptions(
+        robot=robot_option,
+        host=host,
+        port=port,
+        fresh=fresh,
+        allowed_hosts=tuple(allow_host or ()),
+    )
     planner = SolverPlanner(station.simulation.solver, time_limit)
     _log_to_stderr(verbose)
     with contextlib.suppress(KeyboardInterrupt):

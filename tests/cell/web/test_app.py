@@ -45,7 +45,7 @@ def test_pages_views_and_presses(station: Station, tmp_path: Path) -> None:
         answer = client.post("/api/done", json={"token": view.token})
         assert answer.status_code == 200
         assert answer.json()["result"] in ("too_soon", "nothing_to_confirm")
-        assert client.post("/api/done", json={}).json()["result"] != "accepted"
+        assert client.post("/api/done", json={}).status_code == 422  # a press names its token
 
         with client.stream("GET", "/api/events") as events:
             assert events.headers["content-type"].startswith("text/event-stream")

@@ -94,6 +94,10 @@
     if (token === null && recent) token = accepted.token;  // the same press again: noted so
     // A press again at once, or while the first is on its way, is not worth a word.
     const quiet = recent || (token !== null && token === pending);
+    if (token === null) {  // a press names what it confirms: nothing is shown to confirm
+      if (!quiet) say(FEEDBACK.nothing_to_confirm);
+      return;
+    }
     if (token !== null && token !== pending && token !== accepted.token) {
       pending = token;
       $("done").classList.add("pending");

@@ -1,0 +1,56 @@
+"""The live Gantt chart drawn on the server (``/api/gantt.svg``), away from the coordinator.
+
+Drawing a chart with matplotlib takes tens of milliseconds of Python: in the coordinator's
+process it would hold the interpreter the executor needs, so it is done in a process of its
+own (started on the first request), one chart at a time, a few requests waiting at most
+(`guard.Gate`; beyond, 503), and a chart just drawn is served again for half a second to
+whoever asks: viewers cost the coordinator a snapshot, never a drawing.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import multiprocessing
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+
+from cokitting.cell.snapshot import CellSnapshot
+from cokitting.cell.web.guard import CHART_FRESH_SECONDS, CHART_RUNNING, CHART_WAITING, Gate
+
+
+def draw(snapshot: CellSnapshot) -> str:
+    """The chart of ``snapshot`` as SVG (in the drawing process: matplotlib is imported
+    there, not in the coordinator's)."""
+    from cokitting.cell.gantt import kit_so_far, live_gantt_svg  # noqa: PLC0415
+
+    return live_gantt_svg(kit_so_far(snapshot))
+
+
+class ChartDrawer:
+    """Draws the live chart in a process of its own; `close` stops that process."""
+
+    def __init__(self, fresh_seconds: float = CHART_FRESH_SECONDS) -> None:
+        self.gate = Gate("chart requests", CHART_RUNNING, CHART_WAITING)
+        self.fresh_seconds = fresh_seconds
+        self._pool: ProcessPoolExecutor | None = None
+        self._last: tuple[float, str] | None = None  # when it was drawn, and the chart
+
+    async def svg(self, snapshot: Callable[[], CellSnapshot]) -> str:
+        """The chart of the cell as ``snapshot`` has it when its turn comes (or as of half a
+        second ago); `guard.Busy` when too many are waiting."""
+        async with self.gate.enter():
+            if self._last is not None and time.monotonic() - self._last[0] < self.fresh_seconds:
+                return self._last[1]
+            if self._pool is None:
+                context = multiprocessing.get_context("spawn")
+                self._pool = ProcessPoolExecutor(max_workers=CHART_RUNNING, mp_context=context)
+            loop = asyncio.get_running_loop()
+            chart = await loop.run_in_executor(self._pool, draw, snapshot())
+            self._last = (time.monotonic(), chart)
+            return chart
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
