@@ -16,6 +16,7 @@ from cokitting.cell.link import (
     LinkUp,
     RobotAccepted,
     RobotBusyError,
+    RobotDeclined,
     RobotFinished,
     RobotForgot,
     RobotHolding,
@@ -520,6 +521,84 @@ def test_an_adopted_pick_the_controller_never_got_is_sent(
         driver.start()
         assert await next_of(driver, RobotFinished) == RobotFinished(1, "12")
         assert sim.picks_started == 1
+        await shut(sim, driver)
+
+    run(scenario())
+
+
+def test_an_old_pong_repeated_does_not_keep_the_link_alive(
+    run: Any, reachable: dict[str, Reachable], fast_timing: DriverTiming
+) -> None:
+    """A controller whose reader hangs while something repeats the first PONG: only the
+    answer to the latest PING counts, so the link is dropped as not reading."""
+
+    async def scenario() -> None:
+        sim, driver = await connected(reachable, fast_timing)
+        await asyncio.sleep(3 * fast_timing.heartbeat)  # a few PINGs answered
+        sim.stop_reading()
+        down: LinkDown | None = None
+        for _ in range(100):
+            sim.send_raw("PONG 1")
+            await asyncio.sleep(0.02)
+            events = [e for e in drain(driver) if isinstance(e, LinkDown)]
+            if events:
+                down = events[0]
+                break
+        assert down is not None and "no PONG" in down.reason
+        assert any("not the answer to the last PING" in r.reason for r in driver.stats.last_refused)
+        sim.resume_answering()
+        await next_of(driver, LinkUp)
+        await shut(sim, driver)
+
+    run(scenario())
+
+
+def test_picks_refused_not_ready_are_said_and_asked_again(
+    run: Any, reachable: dict[str, Reachable], fast_timing: DriverTiming
+) -> None:
+    async def scenario() -> None:
+        sim, driver = await connected(reachable, fast_timing)
+        sim.refuse_picks()  # the drives are off
+        job = driver.pick("12")
+        declined = await next_of(driver, RobotDeclined, RobotAccepted)
+        assert declined == RobotDeclined(job, "12", "NOT_READY")
+        while driver.stats.declined < 3:  # asked again, said once
+            await asyncio.sleep(fast_timing.retry)
+        assert driver.stats.declining == f"job {job} (12): NOT_READY"
+        assert not [e for e in drain(driver) if isinstance(e, RobotDeclined)]
+        sim.refuse_picks(None)
+        assert await next_of(driver, RobotAccepted) == RobotAccepted(job, "12")
+        assert driver.stats.declining == ""
+        assert await next_of(driver, RobotFinished) == RobotFinished(job, "12")
+        await shut(sim, driver)
+
+    run(scenario())
+
+
+def test_bad_lines_are_refused_by_field_and_counted(
+    run: Any, reachable: dict[str, Reachable], fast_timing: DriverTiming
+) -> None:
+    async def scenario() -> None:
+        sim, driver = await connected(reachable, fast_timing)
+        before = driver.stats.refused
+        lines = {
+            "STATUS IDLE 0 - nan 0 0": "STATUS x:",
+            "STATUS IDLE 0 - inf 0 0": "STATUS x:",
+            "STATUS IDLE 0 - 1.6 0": "STATUS takes 6 field(s)",
+            "STATUS IDLE 0 - 1.6 true 0": "STATUS button:",
+            "ACCEPTED one 12": "ACCEPTED job:",
+            "PONG " + "9" * 80: "PONG nonce:",
+            "STATUS IDLE 0 - 1.6 0 0 " + "x" * 200: "longer than",
+        }
+        for line in lines:
+            sim.send_raw(line)
+        sim.send_raw("ÄÖÜ")  # sent as "???": not a message
+        while driver.stats.refused < before + len(lines) + 1:
+            await asyncio.sleep(0.01)
+        reasons = [r.reason for r in driver.stats.last_refused][-len(lines) - 1 :]
+        for expected, reason in zip(lines.values(), reasons, strict=False):
+            assert reason.startswith(expected), (expected, reason)
+        assert driver.connected and driver.stats.connections == 1
         await shut(sim, driver)
 
     run(scenario())

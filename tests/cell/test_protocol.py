@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -165,3 +166,46 @@ def test_the_documented_sessions_are_valid_lines() -> None:
             assert parse_client(message).encode() == message
         else:
             assert parse_controller(message).encode() == message
+
+
+#: Tokens a hostile or broken controller might put in a field.
+HOSTILE_TOKENS = st.sampled_from(
+    ["nan", "NaN", "inf", "-inf", "1e308", "1e3", "-0", "0x10", "", "-", "1.23456", "+1",
+     "9999999999", "true", "IDLE", "ÿ", "\x00", "a b", "12", "0", "1.6"]
+)  # fmt: skip
+
+
+@st.composite
+def hostile_lines(draw: st.DrawFn) -> str | bytes:
+    """Valid lines with a field replaced, dropped or repeated; random text and bytes."""
+    kind = draw(st.sampled_from(["mutated", "text", "bytes"]))
+    if kind == "text":
+        return draw(st.text(max_size=120))
+    if kind == "bytes":
+        return draw(st.binary(max_size=120))
+    words = draw(statuses()).encode().split(" ")
+    for _ in range(draw(st.integers(1, 3))):
+        at = draw(st.integers(0, len(words) - 1))
+        match draw(st.sampled_from(["replace", "drop", "repeat"])):
+            case "replace":
+                words[at] = draw(HOSTILE_TOKENS)
+            case "drop" if len(words) > 1:
+                del words[at]
+            case _:
+                words.insert(at, words[at])
+    return " ".join(words)
+
+
+@given(hostile_lines(), st.sampled_from([1, 2]))
+def test_any_line_is_a_valid_message_or_refused_by_name(line: str | bytes, version: int) -> None:
+    """Never an exception but `ProtocolError`, whose reason says what is wrong; a line taken
+    is a message that says itself the same way, with finite, bounded numbers."""
+    for parse in (parse_controller, parse_client):
+        try:
+            message = parse(line, version)
+        except ProtocolError as exc:
+            assert exc.reason and len(str(exc)) < 400
+            continue
+        assert parse(message.encode(), version) == message
+        if isinstance(message, Status):
+            assert math.isfinite(message.x) and abs(message.x) < 1000

@@ -40,7 +40,7 @@ import copy
 import functools
 import logging
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
@@ -58,13 +58,14 @@ from cokitting.cell.link import (
     LinkUp,
     RobotAccepted,
     RobotBusyError,
+    RobotDeclined,
     RobotFinished,
     RobotForgot,
     RobotHolding,
     RobotLink,
     RobotRefused,
 )
-from cokitting.cell.recording import PatientWriter, StoreState
+from cokitting.cell.recording import LOCK_WAIT, PatientWriter, StoreState
 from cokitting.cell.resume import MissingOnly, ReplayPlanner, ResumeError
 from cokitting.cell.setup import CellSetup
 from cokitting.cell.snapshot import (
@@ -133,6 +134,7 @@ from cokitting.store import (
     PressIgnoredNote,
     PressResult,
     PressSource,
+    RobotDeclinedNote,
     RobotHoldingNote,
     RobotJobNote,
     RobotPickResolvedNote,
@@ -143,7 +145,6 @@ from cokitting.store import (
     RunKind,
     RunStatus,
     RunStore,
-    RunWriter,
     StoredRun,
     StoreError,
     describe,
@@ -300,6 +301,8 @@ class Coordinator:
         self._store = StoreState()
         self._over = False  # the run finished or failed
         self._renewing: asyncio.Task[None] | None = None
+        self._job_noted: tuple[int, str] | None = None  # the robot's job being noted
+        self._job_stored: tuple[int, str] | None = None  # and once it is stored
         self._tasks: list[asyncio.Task[None]] = []
         self._timers: dict[float, Timer] = {}
         self._robot_timer: Timer | None = None
@@ -419,7 +422,7 @@ class Coordinator:
                 label="live cell",
                 worker=self.setup.worker,
                 lease=(self.owner, self.time_source.time()),
-            )
+            ).run_id
         )
         self._leased = True
         self._batch = _Batch(self.writer)
@@ -458,7 +461,7 @@ class Coordinator:
     def _replay(self, run_id: int, stored: StoredRun, taken_from: str) -> None:
         assert stored.summary.config.epoch is not None
         self.clock = RunClock(stored.summary.config.epoch, self.time_source)
-        self.writer = self._patient(self.store.writer(run_id))
+        self.writer = self._patient(run_id)
         if stored.inputs_derived:  # a run of schema 1: its inputs are recorded from now on
             self.writer.record_all(stored.inputs)
         self._batch = _Batch(self.writer)
@@ -659,6 +662,8 @@ class Coordinator:
                 self._activity = RobotActivity.OFFLINE
                 self._note(LinkDownNote(*self._stamp(), reason))
                 self._arm_robot_timeout()
+            case RobotDeclined(job=job, object=object_id, reason=reason):
+                self._note(RobotDeclinedNote(*self._stamp(), job, object_id, reason))
             case RobotRefused(object=object_id, reason=reason):
                 self._set_fault(f"the robot refused object {object_id}: {reason}")
                 return
@@ -890,6 +895,10 @@ class Coordinator:
         Only while the link is up: the crossing is checked against the worker's task at the
         moment the pick goes out, and the job number is then final (after the controller's
         last job). A pick decided while the link is down goes out when it is back.
+
+        The job is noted in the store before its line goes out (a coordinator killed in
+        between resumes with the pick taken over, never sent twice): the pick waits for the
+        note to be stored, and is looked at again (all of the above) once it is.
         """
         robot = self._robot
         box_ready = self._box_ready()
@@ -911,9 +920,13 @@ class Coordinator:
             self._note(hold)
         if not clear:
             return
-        job = self.link.next_job  # noted before the line goes out: a coordinator killed
-        self._note(RobotJobNote(time, kit, job, robot.object))  # in between resumes with
-        try:  # the pick taken over, not sent a second time
+        job = self.link.next_job
+        if self._job_stored != (job, robot.object) and self.writer is not None:
+            if self._job_noted != (job, robot.object):
+                self._job_noted = (job, robot.object)
+                self._note(RobotJobNote(time, kit, job, robot.object), then=self._stored_job)
+            return
+        try:
             sent = self.link.pick(robot.object, place=box_ready)
         except (RobotBusyError, ValueError) as exc:
             self._set_fault(f"cannot send object {robot.object} to the robot", detail=str(exc))
@@ -924,14 +937,16 @@ class Coordinator:
 
     # ---- recording ---------------------------------------------------------------------
 
-    def _patient(self, writer: RunWriter) -> PatientWriter:
-        """The run's writer, on a thread of its own; it reports to the inputs' queue."""
+    def _patient(self, run_id: int) -> PatientWriter:
+        """The run's writer, on a thread of its own (each write waiting briefly for the
+        database's lock, then tried again); it reports to the inputs' queue."""
         loop = self._loop
 
         def report(state: StoreState) -> None:
             if loop is not None and not loop.is_closed():
                 loop.call_soon_threadsafe(self._inputs.put_nowait, _StoreReport(state))
 
+        writer = self.store.writer(run_id, lock_wait=LOCK_WAIT)
         return PatientWriter(writer, self.setup.store_patience, report)
 
     def _on_store(self, state: StoreState) -> None:
@@ -957,12 +972,28 @@ class Coordinator:
         kit = max(self.executor.kit, 0) if self.executor is not None else 0
         return self.clock.now(), kit
 
-    def _note(self, note: CellNote) -> None:
-        """Record something the coordinator did (not an executor input) and show it."""
+    def _note(self, note: CellNote, then: Callable[[CellNote], None] | None = None) -> None:
+        """Record something the coordinator did (not an executor input) and show it;
+        ``then`` is called with it (on the event loop) once it is stored."""
         self._log_line(describe(note), note.time)
         if self.writer is None or self.executor is None or not self._leased:
             return
-        self.writer.record(note)
+        loop = self._loop
+        if then is None or loop is None:
+            self.writer.record(note)
+            return
+        done = then
+
+        def stored() -> None:
+            loop.call_soon_threadsafe(done, note)
+
+        self.writer.record_all((note,), done=stored)
+
+    def _stored_job(self, note: CellNote) -> None:
+        """The robot's job is noted in the store: its pick may go out."""
+        assert isinstance(note, RobotJobNote)
+        self._job_stored = (note.job, note.object)
+        self._inputs.put_nowait(_Wake())
 
     def _log_line(self, line: str, stamp: float | None = None) -> None:
         """A line of the supervisor's event list (and of the log), at ``stamp`` or now."""
@@ -1036,6 +1067,8 @@ class Coordinator:
                 last_refused=tuple(f"{r.reason}: {r.line}" for r in stats.last_refused),
                 version=self.link.version if self.link.connected else 0,
                 holding=self._holding,
+                declined=stats.declined,
+                declining=stats.declining,
             ),
             kit_start=self._kit_start,
             now=self.clock.now(),

@@ -35,6 +35,7 @@ from cokitting.cell.link import (
     LinkUp,
     RobotAccepted,
     RobotBusyError,
+    RobotDeclined,
     RobotFinished,
     RobotForgot,
     RobotHolding,
@@ -88,6 +89,7 @@ class PendingPick:
     accepted: bool = False
     place: bool = True
     holding: bool = False  # the controller reported it holding above the box
+    declined: str = ""  # why the controller refused it last, for now (BUSY, NOT_READY)
     place_sent_at: float | None = None
     checked: bool = True  # against the controller's status (an adopted pick: not yet)
 
@@ -124,6 +126,7 @@ class RobotDriver:
         self._ready = False
         self._nonce = itertools.count(1)
         self._last_ping = 0
+        self._last_answered = 0  # the latest PING answered
         self._last_pong = 0.0
         self._pick_sent_at: float | None = None
         self._task: asyncio.Task[None] | None = None
@@ -415,12 +418,21 @@ class RobotDriver:
         elif isinstance(message, Error):
             log.error("the controller refused a line of ours: %s", message.reason)
         elif isinstance(message, Pong):
-            if 0 < message.nonce <= self._last_ping:
-                self._last_pong = asyncio.get_running_loop().time()
-            else:
-                self._refuse(message.encode(), "no such PING was sent")
+            self._on_pong(message.nonce)
         else:
             self._refuse(message.encode(), "unexpected after the handshake")
+
+    def _on_pong(self, nonce: int) -> None:
+        """Only the answer to the latest PING shows that the controller reads ours: an
+        older answer that crossed the next PING is let pass once, unheeded; an answer
+        repeated, or to no PING sent, is refused."""
+        if self._last_answered < nonce == self._last_ping:
+            self._last_answered = nonce
+            self._last_pong = asyncio.get_running_loop().time()
+        elif self._last_answered < nonce < self._last_ping:
+            self._last_answered = nonce
+        else:
+            self._refuse(f"PONG {nonce}", f"not the answer to the last PING ({self._last_ping})")
 
     async def _on_status(self, status: Status) -> None:
         if self._pending is not None and not self._pending.checked:
@@ -468,6 +480,7 @@ class RobotDriver:
     async def _accepted(self, pending: PendingPick) -> None:
         pending.accepted = True
         self._pick_sent_at = None
+        self.stats.taken()
         log.debug("robot picking: job %d, object %s", pending.job, pending.object)
         await self.events.put(RobotAccepted(pending.job, pending.object))
 
@@ -501,6 +514,10 @@ class RobotDriver:
             pending.job = self._last_job
             self._send_pick()
         elif message.reason in (Refusal.BUSY, Refusal.NOT_READY):
+            self.stats.decline(pending.job, pending.object, message.reason)
+            if pending.declined != message.reason:  # said once, and when the reason changes
+                pending.declined = message.reason
+                await self.events.put(RobotDeclined(pending.job, pending.object, message.reason))
             self._retry_task = asyncio.create_task(self._retry(pending))
         else:
             self._pending = None

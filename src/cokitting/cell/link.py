@@ -55,6 +55,17 @@ class RobotRefused:
 
 
 @dataclass(frozen=True)
+class RobotDeclined:
+    """The controller refused the pick for now (``BUSY``, ``NOT_READY``: drives off, an
+    emergency stop, a hold); the link asks again. Said on the first refusal of a pick and
+    when its reason changes, not on every retry."""
+
+    job: int
+    object: str
+    reason: str
+
+
+@dataclass(frozen=True)
 class RobotForgot:
     """The controller does not know a pick it took (it restarted mid-pick): whether the
     object reached the box cannot be known. The link no longer waits for the pick."""
@@ -90,6 +101,7 @@ RobotEvent = (
     | RobotAccepted
     | RobotFinished
     | RobotRefused
+    | RobotDeclined
     | RobotForgot
     | RobotHolding
     | FlangeMoved
@@ -120,6 +132,19 @@ class LinkStats:
     last_refused: deque[RefusedLine] = field(default_factory=lambda: deque(maxlen=REFUSED_KEPT))
     problem: str = "not connected yet"
     changed: asyncio.Event = field(default_factory=asyncio.Event)
+    declined: int = 0  # the controller's refusals of picks, retries included
+    declining: str = ""  # the pick refused now and why ("" once it is taken)
+
+    def decline(self, job: int, object_id: str, reason: str) -> None:
+        self.declined += 1
+        self.declining = f"job {job} ({object_id}): {reason}"
+        self.changed.set()
+
+    def taken(self) -> None:
+        """The pick refused so far was taken."""
+        if self.declining:
+            self.declining = ""
+            self.changed.set()
 
     def set_problem(self, problem: str) -> None:
         if problem != self.problem:
@@ -272,6 +297,7 @@ class FakeRobotLink:
         """The controller takes the pending pick."""
         pick = self._sent_pick()
         pick.accepted = True
+        self.stats.taken()
         self.events.put_nowait(RobotAccepted(pick.job, pick.object))
 
     def hold(self) -> None:
@@ -298,6 +324,12 @@ class FakeRobotLink:
         pick = self._sent_pick()
         self._pending = None
         self.events.put_nowait(RobotFinished(pick.job, pick.object))
+
+    def decline(self, reason: str = "NOT_READY") -> None:
+        """The controller refuses the pending pick for now (the link would ask again)."""
+        pick = self._sent_pick()
+        self.stats.decline(pick.job, pick.object, reason)
+        self.events.put_nowait(RobotDeclined(pick.job, pick.object, reason))
 
     def refuse(self, reason: str = "UNKNOWN_OBJECT") -> None:
         """The controller refuses the pending pick."""

@@ -38,7 +38,20 @@ _OBJECT = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,15}"
 _X = r"-?\d{1,3}(?:\.\d{1,4})?"
 _WORD = r"[A-Z][A-Z_]{0,19}"
 _NAME = r"[A-Za-z0-9_.-]{1,24}"
+_STATE = "IDLE|PICKING|HOLDING|DONE"
+_BIT = "[01]"
 OBJECT_ID = re.compile(_OBJECT)
+#: What each token is, in the words a refusal uses.
+_TOKENS = {
+    _INT: "an integer of 1 to 9 digits",
+    _OBJECT: "an object id (1-16 letters, digits, _ . -)",
+    f"{_OBJECT}|-": "an object id or -",
+    _X: "a position in metres (at most 3 digits and 4 decimals)",
+    _WORD: "an upper-case word",
+    _NAME: "a name (1-24 letters, digits, _ . -)",
+    _STATE: "IDLE, PICKING, HOLDING or DONE",
+    _BIT: "0 or 1",
+}
 
 Count = Annotated[int, Field(ge=0, le=MAX_INT)]
 Job = Annotated[int, Field(ge=1, le=MAX_INT)]
@@ -91,9 +104,15 @@ def _format(value: object) -> str:
     return str(value)
 
 
+#: Each message pattern's field tokens, in order (to name the field a line gets wrong).
+_FIELD_TOKENS: dict[re.Pattern[str], tuple[str, ...]] = {}
+
+
 def _pattern(keyword: str, *fields: tuple[str, str]) -> re.Pattern[str]:
     parts = [re.escape(keyword), *(f"(?P<{name}>{token})" for name, token in fields)]
-    return re.compile(" ".join(parts))
+    pattern = re.compile(" ".join(parts))
+    _FIELD_TOKENS[pattern] = tuple(token for _, token in fields)
+    return pattern
 
 
 # Client (CoKitting) to controller.
@@ -180,11 +199,11 @@ class Status(Message):
     FIELDS = ("state", "job", "object", "x", "button", "presses")
     PATTERN = _pattern(
         KEYWORD,
-        ("state", "IDLE|PICKING|HOLDING|DONE"),
+        ("state", _STATE),
         ("job", _INT),
         ("object", f"{_OBJECT}|-"),
         ("x", _X),
-        ("button", "[01]"),
+        ("button", _BIT),
         ("presses", _INT),
     )
     state: RobotState
@@ -246,6 +265,22 @@ def _decode(raw: bytes | str) -> str:
     return text
 
 
+def _misfit(text: str, kind: type[Message]) -> str:
+    """Why ``text`` is not a ``kind``: its number of fields, or the first field that is
+    not what it should be, by name."""
+    values = text.split(" ")[1:]
+    fields = kind.FIELDS
+    if len(values) != len(fields):
+        return (
+            f"{kind.KEYWORD} takes {len(fields)} field(s) ({' '.join(fields)}), not {len(values)}"
+        )
+    for name, token, value in zip(fields, _FIELD_TOKENS[kind.PATTERN], values, strict=True):
+        if re.fullmatch(token, value) is None:
+            shown = value if len(value) <= 16 else value[:16] + "..."
+            return f"{kind.KEYWORD} {name}: {shown!r} is not {_TOKENS[token]}"
+    return f"malformed {kind.KEYWORD}"
+
+
 def _parse(raw: bytes | str, kinds: tuple[type[Message], ...], side: str) -> Message:
     text = _decode(raw)
     keyword = text.split(" ", 1)[0]
@@ -265,7 +300,7 @@ def _parse(raw: bytes | str, kinds: tuple[type[Message], ...], side: str) -> Mes
                 for e in exc.errors()
             )
             raise ProtocolError(text, problems) from None
-    raise ProtocolError(text, f"malformed {keyword}")
+    raise ProtocolError(text, _misfit(text, candidates[-1]))
 
 
 def _not_in(version: int, message: Message) -> bool:

@@ -29,6 +29,8 @@ log = logging.getLogger(__name__)
 
 #: How long the store may refuse the run's writes before the run is failed [s].
 DEFAULT_STORE_PATIENCE = 30.0
+#: How long one write waits for the database's write lock before it is tried again [s].
+LOCK_WAIT = 0.25
 #: The first wait before a write is tried again, and the longest [s].
 BACKOFF_MIN = 0.05
 BACKOFF_MAX = 1.0
@@ -95,10 +97,14 @@ class PatientWriter:
     def record(self, entry: LogEntry, /) -> None:
         self.record_all((entry,))
 
-    def record_all(self, entries: Iterable[LogEntry]) -> None:
+    def record_all(
+        self, entries: Iterable[LogEntry], done: Callable[[], None] | None = None
+    ) -> None:
+        """Queue ``entries``, to be written in one transaction (``done`` is called, from
+        the writer's thread, once they are stored)."""
         batch = tuple(entries)
         if batch:
-            self._put(_Job(entries=batch))
+            self._put(_Job(entries=batch, done=done))
 
     def finish(self, done: Callable[[], None] | None = None) -> None:
         """The run is finished (``done`` is called once that is stored)."""

@@ -108,6 +108,7 @@ class RobotSimulator:
         self.presses = 0
         self.button = False
         self.picks_started = 0
+        self.refusing: Refusal | None = None  # every pick is refused so, while set
         self.held: list[int] = []  # the jobs that waited above the box for a PLACE
         self.placed_at: dict[int, float] = {}  # when each job's object went in (Unix time)
         self._may_place: int | None = None  # the job whose PLACE came
@@ -192,6 +193,11 @@ class RobotSimulator:
         """Send any line, valid or not (to rehearse a controller that sends garbage)."""
         if self._writer is not None:
             self._writer.write(line.encode("ascii", "replace") + b"\n")
+
+    def refuse_picks(self, reason: Refusal | None = Refusal.NOT_READY) -> None:
+        """Refuse every new pick with ``reason`` (``NOT_READY``: the drives are off, an
+        emergency stop, a hold), or, with None, take picks again."""
+        self.refusing = reason
 
     def stop_answering(self) -> None:
         """Stop reading and writing, as a hung communication program would; picks go on."""
@@ -292,6 +298,8 @@ class RobotSimulator:
     def _pick(self, command: PickCommand) -> AcceptedMessage | Refused:
         if command.job == self.job and command.object == self.object:
             return AcceptedMessage(job=command.job, object=command.object)  # a resend
+        if self.refusing is not None:
+            return Refused(job=command.job, reason=self.refusing)
         if self.state == RobotState.PICKING:
             return Refused(job=command.job, reason=Refusal.BUSY)
         if command.job <= self.job:

@@ -75,6 +75,8 @@ class LinkState:
     last_refused: tuple[str, ...]
     version: int = 0  # the protocol version spoken (0 while down)
     holding: bool = False  # the robot waits above the box
+    declined: int = 0  # picks the controller refused for now (BUSY, NOT_READY), retries too
+    declining: str = ""  # the pick it refuses now, and why ("" once taken)
 
 
 @dataclass(frozen=True)

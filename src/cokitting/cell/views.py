@@ -183,6 +183,8 @@ class LinkView(_View):
     last_refused: tuple[str, ...]
     held: str | None  # a pick held back by the interlock
     holding: bool  # the robot waits above the box
+    declined_picks: int = 0  # the controller's refusals of picks for now, retries included
+    declining: str = ""  # the pick it refuses now and why, e.g. "job 3 (12): NOT_READY"
 
 
 _DONE = {Agent.HUMAN: ObjectState.DONE_HUMAN, Agent.ROBOT: ObjectState.DONE_ROBOT}
@@ -440,4 +442,6 @@ def link_view(cell: CellSnapshot) -> LinkView:
         last_refused=link.last_refused,
         held=robot.object if robot is not None and cell.held else None,
         holding=link.holding,
+        declined_picks=link.declined,
+        declining=link.declining,
     )

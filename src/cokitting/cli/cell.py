@@ -270,7 +270,8 @@ def robot_sim_command(
     ] = 1.0,
 ) -> None:
     """Run the robot controller simulator. Type Enter to press the worker's button; drop,
-    garbage, mute, deaf, unmute to rehearse faults; status; quit."""
+    garbage, mute, deaf, unmute, hold (refuse every pick NOT_READY), release to rehearse
+    faults; status; quit."""
     from cokitting.cell.robot_sim import RobotSimulator
     from cokitting.cell.setup import reachable
 
@@ -287,7 +288,10 @@ async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> Non
     except OSError as exc:
         fail(f"--host/--port: cannot listen on {host}:{port}: {exc.strerror or exc}")
     out.print(f"robot controller simulator on {address[0]}:{address[1]}", markup=False)
-    err.print("Enter: press the button · drop · garbage · mute · deaf · unmute · status · quit")
+    err.print(
+        "Enter: press the button · drop · garbage · mute · deaf · unmute · hold · release · "
+        "status · quit"
+    )
     loop = asyncio.get_running_loop()
     stop = asyncio.Event()
 
@@ -313,6 +317,12 @@ async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> Non
             case "unmute":
                 simulator.resume_answering()
                 err.print("answering again")
+            case "hold":
+                simulator.refuse_picks()
+                err.print("refusing every pick: NOT_READY")
+            case "release":
+                simulator.refuse_picks(None)
+                err.print("taking picks again")
             case "status" | "s":
                 err.print(simulator.status().encode(), markup=False)
             case "quit" | "q" | "exit":

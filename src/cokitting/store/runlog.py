@@ -56,6 +56,7 @@ class CellEvent(StrEnum):
     ROBOT_JOB = "robot_job"
     ROBOT_RENUMBERED = "robot_renumbered"
     ROBOT_UNEXPECTED = "robot_unexpected"
+    ROBOT_DECLINED = "robot_declined"
     LINK_UP = "link_up"
     LINK_DOWN = "link_down"
     INTERLOCK_HOLD = "interlock_hold"
@@ -148,6 +149,19 @@ class RobotUnexpectedNote:
     kit: int
     job: int
     object: str
+
+
+@dataclass(frozen=True)
+class RobotDeclinedNote:
+    """The controller refused the robot's pick for now (``reason``: BUSY, NOT_READY), and
+    is asked again; noted on the first refusal of a pick and when its reason changes."""
+
+    kind: ClassVar[CellEvent] = CellEvent.ROBOT_DECLINED
+    time: float
+    kit: int
+    job: int
+    object: str
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -245,6 +259,7 @@ CellNote = (
     | RobotJobNote
     | RobotRenumberedNote
     | RobotUnexpectedNote
+    | RobotDeclinedNote
     | LinkUpNote
     | LinkDownNote
     | InterlockHoldNote
@@ -266,6 +281,8 @@ _PRESS_RESULTS = {
     PressResult.TOO_SOON: "too soon after the instruction appeared",
 }
 _WHO = {Agent.HUMAN: "worker", Agent.ROBOT: "robot"}
+#: What a controller's refusal of a pick for now means (docs/robot-protocol.md).
+_REFUSALS = {"BUSY": "a pick is under way", "NOT_READY": "drives off, emergency stop or hold"}
 
 
 def describe(entry: LogEntry) -> str:
@@ -306,6 +323,12 @@ def describe(entry: LogEntry) -> str:
             return f"robot's pick of {object_id} renumbered {job}"
         case RobotUnexpectedNote(job=job, object=object_id):
             return f"robot reported job {job} ({object_id}) done: not the pick under way"
+        case RobotDeclinedNote(job=job, object=object_id, reason=reason):
+            meaning = _REFUSALS.get(reason, "")
+            why = f"{reason} ({meaning})" if meaning else reason
+            return (
+                f"robot's controller refuses {object_id} (job {job}) for now: {why}; asking again"
+            )
         case LinkUpNote(controller=controller):
             return f"robot link up: {controller}"
         case LinkDownNote(reason=reason):

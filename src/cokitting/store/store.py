@@ -229,6 +229,7 @@ class RunStore:
     def __init__(self, url: str | None = None, *, mode: OpenMode = OpenMode.WRITE) -> None:
         self.url = url or default_url()
         self.mode = mode
+        self._waiting: Engine | None = None  # the engine of writers that wait briefly
         try:
             self.engine: Engine = create_engine(self.url)
         except (ArgumentError, NoSuchModuleError, ImportError) as exc:
@@ -271,6 +272,8 @@ class RunStore:
 
     def close(self) -> None:
         self.engine.dispose()
+        if self._waiting is not None:
+            self._waiting.dispose()
 
     def __enter__(self) -> RunStore:
         return self
@@ -322,13 +325,29 @@ class RunStore:
             run_id = row.id
         return RunWriter(self.engine, run_id)
 
-    def writer(self, run_id: int) -> RunWriter:
+    def writer(self, run_id: int, *, lock_wait: float | None = None) -> RunWriter:
         """The recorder of a run created before (queued, or one to resume), to fill it in
-        from here."""
+        from here. ``lock_wait``: each of its writes waits at most that many seconds for
+        the database's write lock, then fails (`OperationalError`) for its caller to try
+        again, instead of the driver's default (5 s on SQLite, for ever on PostgreSQL)."""
         self._writable()
         with Session(self.engine) as session:
             self._run_row(session, run_id)
-        return RunWriter(self.engine, run_id)
+        engine = self.engine if lock_wait is None else self._engine_waiting(lock_wait)
+        return RunWriter(engine, run_id)
+
+    def _engine_waiting(self, seconds: float) -> Engine:
+        if self._waiting is None:
+            url = self.engine.url
+            if url.get_backend_name() == "sqlite" and url.database not in (None, "", ":memory:"):
+                self._waiting = create_engine(url, connect_args={"timeout": seconds})
+                event.listen(self._waiting, "connect", _sqlite_pragmas)
+            elif url.get_backend_name() == "postgresql":
+                wait = f"-c lock_timeout={max(1, round(seconds * 1000))}"
+                self._waiting = create_engine(url, connect_args={"options": wait})
+            else:
+                return self.engine
+        return self._waiting
 
     def save(self, records: Iterable[LogEntry], **run: Any) -> int:
         """Store a run that was recorded elsewhere (in memory), as finished; returns its id."""

@@ -176,7 +176,8 @@
       (l.x !== null ? ` @ x=${l.x.toFixed(2)} m` : "");
     $("link").textContent = (l.connected ? `connected (protocol version ${l.version})` : `down: ${l.problem}`) +
       ` · ${l.refused_lines} refused line(s)` +
-      (l.held ? ` · pick ${l.held} held back` : "") + (l.holding ? " · waiting above the box" : "");
+      (l.held ? ` · pick ${l.held} held back` : "") + (l.holding ? " · waiting above the box" : "") +
+      (l.declining ? ` · the controller refuses ${l.declining} (${l.declined_picks} refusal(s))` : "");
     list("refused", l.last_refused.slice(-5));
   }
 
