@@ -6,6 +6,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import sqlite3
+import sys
+from asyncio.subprocess import PIPE
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +32,7 @@ from cokitting.execution import (
     ExecutedPick,
     Executor,
     ExecutorEvent,
+    HumanDone,
     InputRecord,
     MemoryRecorder,
     Mode,
@@ -1226,3 +1229,128 @@ def test_the_workers_say_re_plans_with_the_object_pinned_and_is_replayed(
     chosen = [r.event for r in stored.inputs if isinstance(r.event, WorkerChose)]
     assert [(e.object, e.agent) for e in chosen] == [(object_id, agent)]
     assert "Decisions of the worker and the supervisor" in run_report(stored)
+
+
+# ---- a store that stalls ---------------------------------------------------------------
+
+#: Another process holding the SQLite store's write lock until it reads a line.
+LOCKER = """
+import sqlite3, sys
+connection = sqlite3.connect(sys.argv[1], isolation_level=None)
+connection.execute("BEGIN IMMEDIATE")
+print("locked", flush=True)
+sys.stdin.readline()
+connection.execute("ROLLBACK")
+print("released", flush=True)
+"""
+
+
+@contextlib.asynccontextmanager
+async def store_locked(path: Path) -> AsyncIterator[Callable[[], Any]]:
+    """The store's write lock held by another process; the block gets what releases it."""
+    locker = await asyncio.create_subprocess_exec(
+        sys.executable, "-c", LOCKER, str(path), stdin=PIPE, stdout=PIPE
+    )
+    assert locker.stdin is not None and locker.stdout is not None
+    assert (await locker.stdout.readline()).strip() == b"locked"
+
+    async def release() -> None:
+        assert locker.stdin is not None and locker.stdout is not None
+        if locker.returncode is None:
+            locker.stdin.write(b"\n")
+            await locker.stdin.drain()
+            assert (await locker.stdout.readline()).strip() == b"released"
+            await locker.wait()
+
+    try:
+        yield release
+    finally:
+        await release()
+
+
+async def until_said(cell: FakeCell, words: str) -> None:
+    """Until the worker's screen says ``words`` (the store's writer reports on its own
+    thread, in real time)."""
+    while words not in cell.view.message:
+        await asyncio.sleep(0.02)
+
+
+async def worker_goes_on(cell: FakeCell, presses: int) -> list[str | None]:
+    """The worker confirms ``presses`` instructions without waiting for the store."""
+    shown = []
+    for _ in range(presses):
+        view = cell.view
+        if view.token is None:
+            break
+        shown.append(view.object)
+        result = await cell.coordinator.press(PressSource.SCREEN, view.token)
+        assert result == PressResult.ACCEPTED
+        await cell.coordinator.settled(stored=False)
+    return shown
+
+
+@pytest.mark.slow
+def test_a_store_locked_by_another_process_delays_the_records_and_loses_none(
+    run: Any, station: Station, tmp_path: Path
+) -> None:
+    """The run goes on while another process holds the store's lock (the worker's screen
+    says so in plain words); once it is released, every record is stored, once, in order."""
+    path = tmp_path / "runs.db"
+    store = RunStore(f"sqlite:///{path}")
+    setup = setup_of(station, Mode.HUMAN, kits=2)
+
+    async def scenario() -> tuple[int, list[str | None]]:
+        async with fake_cell(setup, store) as cell:
+            await cell.confirm()  # the box change, stored
+            async with store_locked(path) as release:
+                shown = await worker_goes_on(cell, 3)
+                await until_said(cell, "Recording is delayed")
+                assert cell.view.instruction == Instruction.PICK  # still at work
+                shown += await worker_goes_on(cell, 1)
+                await release()
+            await cell.coordinator.settled()
+            assert "Recording is delayed" not in cell.view.message
+            await play(cell)
+            said = " ".join(cell.coordinator.supervisor_view().events)
+            assert "the run store refuses to record for now (database is locked)" in said
+            assert "the run store records again" in said
+            assert cell.coordinator.run_id is not None
+            return cell.coordinator.run_id, shown
+
+    run_id, shown = run(scenario())
+    stored = store.load(run_id)
+    assert stored.summary.status == RunStatus.FINISHED
+    picks = [(p.kit, p.object) for p in stored.picks]
+    assert len(picks) == len(set(picks)) == sum(len(kit.objects) for kit in setup.kits)
+    assert [o for o in shown if o is not None] == [p.object for p in stored.picks][: len(shown)]
+    times = [record.time for record in stored.inputs]
+    assert times == sorted(times)
+    presses = [r for r in stored.inputs if isinstance(r.event, HumanDone)]
+    assert len(presses) == len(picks) + len(setup.kits)  # each pick and box change once
+
+
+@pytest.mark.slow
+def test_a_store_locked_for_longer_than_the_patience_fails_the_run_keeping_its_records(
+    run: Any, station: Station, tmp_path: Path
+) -> None:
+    path = tmp_path / "runs.db"
+    store = RunStore(f"sqlite:///{path}")
+    setup = setup_of(station, Mode.HUMAN, store_patience=0.5)
+
+    async def scenario() -> int:
+        async with fake_cell(setup, store) as cell:
+            await cell.confirm()  # the box change, stored
+            async with store_locked(path):
+                await worker_goes_on(cell, 1)
+                await until_said(cell, "Stop: the run store could not record what happened.")
+                assert cell.view.instruction == Instruction.FAULT
+            assert cell.coordinator.run_id is not None
+            return cell.coordinator.run_id  # closed: what was held is stored
+
+    stored = store.load(run(scenario()))
+    assert stored.summary.status == RunStatus.FAILED
+    assert "database is locked" in stored.summary.note
+    assert "for more than 0.5 s" in stored.summary.note
+    assert len(stored.picks) == 1  # the pick made while the store was locked, stored after
+    [fault] = [n for n in stored.notes if isinstance(n, FaultNote)]
+    assert fault.reason == "the run store could not record what happened"

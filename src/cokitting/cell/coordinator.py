@@ -377,15 +377,16 @@ class Coordinator:
         await asyncio.to_thread(self._release_lease)
         self._executor_thread.shutdown(wait=False)
 
-    async def settled(self) -> None:
+    async def settled(self, *, stored: bool = True) -> None:
         """Wait until every input so far, the link's reports included, has been handled
-        (for tests, and tools that drive a cell step by step)."""
+        and, if ``stored``, what it led to is in the store (or the store failed) (for tests,
+        and tools that drive a cell step by step)."""
         while True:
             await self.link.events.join()
             await self._inputs.join()
-            if self._renewing is not None:
+            if stored and self._renewing is not None:
                 await self._renewing
-            if self.writer is not None:
+            if stored and self.writer is not None:
                 await asyncio.to_thread(self.writer.flush)
             if self.link.events.empty() and self._inputs.empty():
                 return
@@ -954,10 +955,9 @@ class Coordinator:
         has refused for longer than the patience (the run stops)."""
         before, self._store = self._store, state
         if state.failed:
-            patience = self.setup.store_patience
+            lasting = f" (for more than {self.setup.store_patience:g} s)" if state.delayed else ""
             self._set_fault(
-                "the run store could not record what happened",
-                detail=f"{state.problem} (for more than {patience:g} s)",
+                "the run store could not record what happened", detail=state.problem + lasting
             )
         elif state.delayed and not before.delayed:
             self._log_line(

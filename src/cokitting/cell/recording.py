@@ -83,7 +83,9 @@ class PatientWriter:
         self._jobs: queue.Queue[_Job | None] = queue.Queue()
         self._idle = threading.Condition()
         self._queued = 0  # jobs queued and not done
-        self._giving_up = threading.Event()
+        self.lost = 0  # entries dropped on an error trying again could not cure
+        self._closing = threading.Event()
+        self._giving_up = False
         self.state = StoreState()
         self._thread = threading.Thread(target=self._work, name="run-store-writer", daemon=True)
         self._thread.start()
@@ -113,26 +115,28 @@ class PatientWriter:
     def fail(self, note: str, status: RunStatus = RunStatus.FAILED) -> None:
         self._put(_Job(end=(status, note)))
 
-    def flush(self, timeout: float | None = None) -> bool:
-        """Wait until everything queued is stored, or the store failed; whether it is all
-        stored."""
+    def flush(self, timeout: float | None = None, *, failed_too: bool = False) -> bool:
+        """Wait until everything queued is stored, or the store failed (unless
+        ``failed_too``); whether it is all stored."""
         deadline = None if timeout is None else time.monotonic() + timeout
         with self._idle:
-            while self._queued and not self.state.failed:
+            while self._queued and (failed_too or not self.state.failed):
                 left = None if deadline is None else deadline - time.monotonic()
                 if left is not None and left <= 0:
                     break
                 self._idle.wait(0.05 if left is None else min(left, 0.05))
-            return self._queued == 0
+            return self._queued == 0 and self.lost == 0
 
     def close(self, timeout: float) -> int:
         """Write what is queued (for at most ``timeout`` seconds), then stop; how many
         entries were given up (logged)."""
-        self.flush(timeout)
-        self._giving_up.set()
+        self._closing.set()  # a write waiting to be tried again is tried at once
+        self.flush(timeout, failed_too=True)
+        self._giving_up = True
+        self._closing.set()
         self._jobs.put(None)
         self._thread.join(timeout + BACKOFF_MAX)
-        lost = 0
+        lost = self.lost
         while True:
             try:
                 job = self._jobs.get_nowait()
@@ -156,26 +160,27 @@ class PatientWriter:
             job = self._jobs.get()
             if job is None:
                 return
-            if not self._write(job):
-                return  # given up on close; what is left is counted by `close`
-            if job.done is not None:
+            outcome = self._write(job)
+            if outcome == "given up":
+                return  # on close; what is left is counted by `close`
+            if outcome == "stored" and job.done is not None:
                 job.done()
             with self._idle:
                 self._queued -= 1
                 self._idle.notify_all()
-            if self.state.delayed or self.state.problem:
+            if outcome == "stored" and (self.state.delayed or self.state.problem):
                 self._set(StoreState(waiting=self._jobs.qsize()))
 
-    def _write(self, job: _Job) -> bool:
-        """Write ``job``, trying again while the store refuses for now; False when given up.
-        An error that trying again cannot cure (not an `OperationalError`) fails the run at
-        once, and the job is dropped (logged)."""
+    def _write(self, job: _Job) -> str:
+        """Write ``job`` ("stored"), trying again while the store refuses for now ("given
+        up" on close). An error that trying again cannot cure (not an `OperationalError`)
+        fails the run at once, and the job is "dropped" (logged, counted)."""
         first_refusal: float | None = None
         delay = BACKOFF_MIN
         while True:
             try:
                 job.run(self.writer)
-                return True
+                return "stored"
             except OperationalError as exc:
                 now = time.monotonic()
                 first_refusal = now if first_refusal is None else first_refusal
@@ -183,15 +188,18 @@ class PatientWriter:
                 problem = str(exc.orig) if exc.orig is not None else str(exc)
                 failed = self.state.failed or delayed > self.patience
                 self._set(StoreState(self._jobs.qsize(), delayed, problem, failed))
-                if self._giving_up.wait(delay):
+                if self._closing.wait(delay):  # closing: try again soon, not at the backoff's
+                    time.sleep(BACKOFF_MIN)
+                if self._giving_up:
                     self._put_back(job)
-                    return False
+                    return "given up"
                 delay = min(2 * delay, BACKOFF_MAX)
             except Exception as exc:
                 log.exception("run %d: an entry could not be stored", self.run_id)
+                self.lost += max(len(job.entries), 1)
                 problem = f"{type(exc).__name__}: {exc}"
                 self._set(StoreState(self._jobs.qsize(), 0.0, problem, failed=True))
-                return True
+                return "dropped"
 
     def _put_back(self, job: _Job) -> None:
         """A job given up on close is counted as lost with the rest of the queue."""
