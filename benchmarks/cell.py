@@ -7,6 +7,9 @@ by a click on "done" once the press guard has passed.
 * Press to next instruction painted (target p95 <= 150 ms), with the worker's screen alone
   and with the supervisor's open: in the page, from the click to the first frame painted
   after the view that replaces the confirmed instruction arrived, re-planning included.
+* The same with 40 viewers on the web port (a process of their own): half fetch the
+  server-side chart (``/api/gantt.svg``) back to back, waiting only when told to (503,
+  Retry-After), half hold the supervisor's event stream; against no viewers, side by side.
 * The supervisor's Gantt chart after a new plan (target <= 100 ms): from the moment the
   plan is made (its time on the run's clock plus its solve time) to the first frame painted
   with it, the page drawing the chart from the plan's data.
@@ -20,7 +23,7 @@ by a click on "done" once the press guard has passed.
 
 The tables go into docs/benchmarks.md.
 
-    python benchmarks/cell.py [--kits 8] [--speed 4]
+    python benchmarks/cell.py [--kits 8] [--speed 4] [--only viewers]
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import json
 import os
 import re
 import signal
@@ -72,6 +76,7 @@ CHROMIUM_ARGS = [
 ]
 COKIT = [sys.executable, "-c", "from cokitting.cli import main; main()"]
 TARGET_PRESS_MS = 150.0
+VIEWERS = 40
 TARGET_GANTT_MS = 100.0
 TARGET_RESTART_S = 3.0
 CPU_SECONDS = 10.0
@@ -193,17 +198,93 @@ def gantt_latencies(db: str, paints: list[dict[str, Any]]) -> list[float]:
     ]
 
 
+def serve_viewers(url: str, count: int) -> None:
+    """``count`` viewers of the cell at ``url`` until stdin closes: half fetch the chart
+    drawn on the server back to back (after a 503, they wait its Retry-After), half hold the
+    supervisor's event stream (asking again when it ends); then what they got, as JSON."""
+    import httpx  # noqa: PLC0415
+
+    stats = {"charts": 0, "busy": 0, "errors": 0, "events": 0}
+
+    async def chart(client: httpx.AsyncClient) -> None:
+        while True:
+            try:
+                answer = await client.get("/api/gantt.svg")
+            except httpx.HTTPError:
+                stats["errors"] += 1
+                await asyncio.sleep(0.1)
+                continue
+            if answer.status_code == 200:
+                stats["charts"] += 1
+            elif answer.status_code == 503:
+                stats["busy"] += 1
+                await asyncio.sleep(float(answer.headers.get("Retry-After", "1")))
+            else:
+                stats["errors"] += 1
+
+    async def stream(client: httpx.AsyncClient) -> None:
+        while True:
+            try:
+                async with client.stream("GET", "/api/supervisor/events") as answer:
+                    async for line in answer.aiter_lines():
+                        stats["events"] += line.startswith("data: ")
+            except httpx.HTTPError:
+                stats["errors"] += 1
+            await asyncio.sleep(0.3)
+
+    async def viewing() -> None:
+        limits = httpx.Limits(max_connections=count + 4, max_keepalive_connections=count + 4)
+        async with httpx.AsyncClient(base_url=url, timeout=60, limits=limits) as client:
+            tasks = [asyncio.create_task(chart(client)) for _ in range(count // 2)]
+            tasks += [asyncio.create_task(stream(client)) for _ in range(count - count // 2)]
+            await asyncio.get_running_loop().run_in_executor(None, sys.stdin.read)
+            for task in tasks:
+                task.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+        print(json.dumps(stats), flush=True)
+
+    asyncio.run(viewing())
+
+
+@contextmanager
+def viewers(url: str, count: int) -> Iterator[dict[str, int]]:
+    """``count`` viewers on the cell at ``url`` (a process of their own) for the block; the
+    dictionary gets what they got, when it ends."""
+    stats: dict[str, int] = {}
+    if not count:
+        yield stats
+        return
+    process = subprocess.Popen(
+        [sys.executable, __file__, "--serve-viewers", url, "--viewers", str(count)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        yield stats
+    finally:
+        out, _ = process.communicate("", timeout=60)
+        stats.update(json.loads(out.strip().splitlines()[-1]))
+
+
 def measure_presses(
-    folder: str, kits: int, speed: float, supervisor: bool, console: Console
-) -> tuple[list[float], list[float], list[float], str]:
+    folder: str,
+    kits: int,
+    speed: float,
+    supervisor: bool,
+    console: Console,
+    *,
+    viewer_count: int = 0,
+) -> tuple[list[float], list[float], list[float], str, dict[str, Any]]:
     """One live run: the presses' times, the plans' solve times and the supervisor's chart
-    updates, in milliseconds; and the store's URL."""
-    db = f"sqlite:///{folder}/runs-{int(supervisor)}.db"
+    updates, in milliseconds; the store's URL; and what the viewers got, with the load."""
+    db = f"sqlite:///{folder}/runs-{int(supervisor)}-{viewer_count}.db"
     process, url = start_cell(
         "--kits", str(kits), "--speed", str(speed), "--port", "0", "--db", db,
         "--fresh", "--exit-when-done",
     )  # fmt: skip
     gantt: list[float] = []
+    extra: dict[str, Any] = {"load before": os.getloadavg()[0]}
     try:
         with sync_playwright() as p, contextlib.ExitStack() as screens:
             # the supervisor's screen in a browser of its own, as on its own device (a
@@ -217,7 +298,10 @@ def measure_presses(
             page.goto(url + "/")
             page.wait_for_selector("#rack .slot")
             press_start(page)
-            samples = play(page, kits * 9, console)
+            with viewers(url, viewer_count) as got:
+                samples = play(page, kits * 9, console)
+                extra["load after"] = os.getloadavg()[0]
+            extra.update(got)
             if watcher is not None:
                 gantt = gantt_latencies(db, watcher.evaluate("() => window.cokitGanttPaints"))
         process.wait(timeout=60)
@@ -227,7 +311,7 @@ def measure_presses(
     with RunStore(db, mode=OpenMode.READ) as store:
         [run] = store.runs()
         plans = store.load(run.id).plans
-    return samples, [p.schedule.solve_seconds * 1000 for p in plans], gantt, db
+    return samples, [p.schedule.solve_seconds * 1000 for p in plans], gantt, db, extra
 
 
 def chromium_cpu(profile: str) -> float:
@@ -414,19 +498,70 @@ def measure_report(db: str, folder: str) -> list[tuple[str, float]]:
     ]
 
 
+def publish_viewers(folder: str, kits: int, speed: float, count: int, console: Console) -> None:
+    """The presses with no viewers and with ``count``, one run after the other."""
+    rows = []
+    for viewer_count in (0, count):
+        samples, solve_ms, _, _, got = measure_presses(
+            folder, kits, speed, False, console, viewer_count=viewer_count
+        )
+        p95 = percentile(samples, 0.95)
+        rows.append(
+            (
+                viewer_count,
+                len(samples),
+                f"{statistics.median(samples):.1f}",
+                f"{p95:.1f}",
+                f"{max(samples):.1f}",
+                "meets" if p95 <= TARGET_PRESS_MS else "MISSES",
+                f"{statistics.median(solve_ms):.1f}",
+                got.get("charts", "-"),
+                got.get("busy", "-"),
+                got.get("events", "-"),
+                got.get("errors", "-"),
+                f"{got['load before']:.2f} / {got['load after']:.2f}",
+            )
+        )
+    print(
+        f"Live cell, {kits} kits of the bundled station, online mode, robot simulator at "
+        f"{speed:g}x, the worker's screen in Chromium: press of done to the next instruction "
+        f"painted, with no viewers and with {count} (a process of their own: {count // 2} "
+        "fetching `/api/gantt.svg` back to back, waiting only the Retry-After of a 503; "
+        f"{count - count // 2} holding the supervisor's event stream), one run after the "
+        "other; the load average (1 min) at the first press and at the last.\n"
+    )
+    header = ["viewers", "presses", "median [ms]", "p95 [ms]", "max [ms]"]
+    header += [f"p95 ≤ {TARGET_PRESS_MS:.0f} ms", "solve median [ms]", "charts served"]
+    header += ["charts refused (503)", "stream events", "errors", "load"]
+    print(markdown_table(header, rows))
+    base, loaded = (float(row[3]) for row in rows)
+    print(f"\np95 with {count} viewers against none: {loaded / base:.2f}x.")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--kits", type=int, default=8)
     parser.add_argument("--speed", type=float, default=4.0, help="robot simulator speed-up")
+    parser.add_argument("--viewer-kits", type=int, default=3, help="kits of the viewers' runs")
+    parser.add_argument("--viewers", type=int, default=VIEWERS)
+    parser.add_argument("--only", choices=["viewers"], help="only this part")
+    parser.add_argument("--serve-viewers", metavar="URL", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.serve_viewers:
+        serve_viewers(args.serve_viewers, args.viewers)
+        return
     console = Console(stderr=True)
     if not CHROMIUM.exists():
         sys.exit(f"{CHROMIUM} is missing: install Debian's chromium (make test does, as root)")
     with tempfile.TemporaryDirectory(prefix="cokit-bench-") as folder:
+        with published("cell-viewers"):
+            publish_viewers(folder, args.viewer_kits, args.speed, args.viewers, console)
+        if args.only == "viewers":
+            return
         runs = [measure_presses(folder, args.kits, args.speed, s, console) for s in (False, True)]
         with published("cell"):
             rows = []
-            for supervisor, (samples, solve_ms, _, _) in zip((False, True), runs, strict=True):
+            for supervisor, (samples, solve_ms, *_) in zip((False, True), runs, strict=True):
                 p95 = percentile(samples, 0.95)
                 rows.append(
                     (

@@ -93,13 +93,14 @@ def test_a_whole_run_done_by_clicking_done(page: Any, station: Station, tmp_path
 def test_done_on_the_keyboard_and_a_double_press(
     page: Any, station: Station, tmp_path: Path
 ) -> None:
-    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.4, autostart=True)
+    # a guard long enough for the presses below to come within it on a loaded machine
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=1.5, autostart=True)
     store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
     with CellThread(setup, station, store, speed=4.0) as cell:
         page.goto(cell.url + "/")
         page.wait_for_function(NEXT_INSTRUCTION, arg="")
         assert shown(page)[0] == "box"
-        page.wait_for_timeout(500)  # past the guard
+        page.wait_for_timeout(1600)  # past the guard
         page.evaluate(FEEDBACK_LOG)
         page.keyboard.press("Space")
         page.keyboard.press("Space")  # a double press: it must not confirm the next pick
@@ -116,6 +117,7 @@ def test_done_on_the_keyboard_and_a_double_press(
         assert len(ignored) >= 3 and {n.source for n in ignored} == {PressSource.SCREEN}
         said = page.evaluate("() => window.feedbackLog")
         assert not [text for text in said if text]  # no "nothing to confirm" flash
+        page.wait_for_timeout(1000)  # past the guard of the pick
         page.keyboard.press("Enter")
         page.wait_for_function(
             "o => document.body.dataset.instruction !== 'pick' || "
