@@ -63,6 +63,7 @@ from cokitting.store import (
     PressIgnoredNote,
     PressResult,
     PressSource,
+    RobotDeclinedNote,
     RobotJobNote,
     RobotPickResolvedNote,
     RunKind,
@@ -471,6 +472,35 @@ def test_a_pick_the_controller_refuses_stops_the_run_safely(
     stored = store.load(cell.coordinator.run_id or 0)
     assert stored.summary.status == RunStatus.FAILED
     assert CellEvent.FAULT in [n.kind for n in stored.notes]
+
+
+def test_picks_the_controller_refuses_for_now_are_shown_and_noted(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    """A controller that answers every pick NOT_READY (its drives off): the supervisor sees
+    the refusals and why, the store keeps a note of them; the run goes on once it takes."""
+
+    async def scenario() -> FakeCell:
+        async with fake_cell(setup_of(station), store) as cell:
+            assert cell.link.pending is not None  # the robot's first pick went out
+            for _ in range(3):
+                cell.link.decline("NOT_READY")
+            await cell.coordinator.settled()
+            link = cell.coordinator.link_views.value
+            job, object_id = cell.link.pending
+            assert link.declining == f"job {job} ({object_id}): NOT_READY"
+            assert link.declined_picks == 3
+            said = " ".join(cell.coordinator.supervisor_view().events)
+            assert "drives off, emergency stop or hold" in said
+            await cell.robot_step()  # it takes the pick at last
+            assert cell.coordinator.link_views.value.declining == ""
+            await play(cell)
+            return cell
+
+    cell = run(scenario())
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert len([n for n in stored.notes if isinstance(n, RobotDeclinedNote)]) == 3
 
 
 def test_the_interlock_holds_a_pick_that_would_cross_the_worker() -> None:
