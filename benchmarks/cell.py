@@ -204,7 +204,8 @@ def serve_viewers(url: str, count: int) -> None:
     supervisor's event stream (asking again when it ends); then what they got, as JSON."""
     import httpx  # noqa: PLC0415
 
-    stats = {"charts": 0, "busy": 0, "errors": 0, "events": 0}
+    stats: dict[str, float] = {"charts": 0, "busy": 0, "errors": 0, "events": 0}
+    began = time.monotonic()
 
     async def chart(client: httpx.AsyncClient) -> None:
         while True:
@@ -216,6 +217,7 @@ def serve_viewers(url: str, count: int) -> None:
                 continue
             if answer.status_code == 200:
                 stats["charts"] += 1
+                stats.setdefault("first chart", time.monotonic() - began)
             elif answer.status_code == 503:
                 stats["busy"] += 1
                 await asyncio.sleep(float(answer.headers.get("Retry-After", "1")))
@@ -247,10 +249,10 @@ def serve_viewers(url: str, count: int) -> None:
 
 
 @contextmanager
-def viewers(url: str, count: int) -> Iterator[dict[str, int]]:
+def viewers(url: str, count: int) -> Iterator[dict[str, float]]:
     """``count`` viewers on the cell at ``url`` (a process of their own) for the block; the
     dictionary gets what they got, when it ends."""
-    stats: dict[str, int] = {}
+    stats: dict[str, float] = {}
     if not count:
         yield stats
         return
@@ -516,6 +518,7 @@ def publish_viewers(folder: str, kits: int, speed: float, count: int, console: C
                 "meets" if p95 <= TARGET_PRESS_MS else "MISSES",
                 f"{statistics.median(solve_ms):.1f}",
                 got.get("charts", "-"),
+                f"{got['first chart']:.1f}" if "first chart" in got else "-",
                 got.get("busy", "-"),
                 got.get("events", "-"),
                 got.get("errors", "-"),
@@ -532,6 +535,7 @@ def publish_viewers(folder: str, kits: int, speed: float, count: int, console: C
     )
     header = ["viewers", "presses", "median [ms]", "p95 [ms]", "max [ms]"]
     header += [f"p95 ≤ {TARGET_PRESS_MS:.0f} ms", "solve median [ms]", "charts served"]
+    header += ["first chart after [s]"]
     header += ["charts refused (503)", "stream events", "errors", "load"]
     print(markdown_table(header, rows))
     base, loaded = (float(row[3]) for row in rows)
@@ -542,7 +546,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--kits", type=int, default=8)
     parser.add_argument("--speed", type=float, default=4.0, help="robot simulator speed-up")
-    parser.add_argument("--viewer-kits", type=int, default=3, help="kits of the viewers' runs")
+    parser.add_argument("--viewer-kits", type=int, default=4, help="kits of the viewers' runs")
     parser.add_argument("--viewers", type=int, default=VIEWERS)
     parser.add_argument("--only", choices=["viewers"], help="only this part")
     parser.add_argument("--serve-viewers", metavar="URL", help=argparse.SUPPRESS)

@@ -2,21 +2,35 @@
 
 Drawing a chart with matplotlib takes tens of milliseconds of Python: in the coordinator's
 process it would hold the interpreter the executor needs, so it is done in a process of its
-own (started on the first request), one chart at a time, a few requests waiting at most
-(`guard.Gate`; beyond, 503), and a chart just drawn is served again for half a second to
-whoever asks: viewers cost the coordinator a snapshot, never a drawing.
+own (started on the first request, at a lower priority than the coordinator's), one chart
+at a time, a few requests waiting at most (`guard.Gate`; beyond, 503), and a chart just
+drawn is served again for half a second to whoever asks: viewers cost the coordinator a
+snapshot, never a drawing.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import multiprocessing
+import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 
 from cokitting.cell.snapshot import CellSnapshot
 from cokitting.cell.web.guard import CHART_FRESH_SECONDS, CHART_RUNNING, CHART_WAITING, Gate
+
+#: How much lower the drawing process's priority is than the coordinator's (nice).
+DRAWING_NICENESS = 10
+
+
+def _drawing_process() -> None:
+    """The drawing process starts: it yields the processor to the coordinator's, and has
+    matplotlib imported before the first chart is asked for."""
+    with contextlib.suppress(OSError):
+        os.nice(DRAWING_NICENESS)
+    import cokitting.cell.gantt  # noqa: F401, PLC0415
 
 
 def draw(snapshot: CellSnapshot) -> str:
@@ -44,7 +58,9 @@ class ChartDrawer:
                 return self._last[1]
             if self._pool is None:
                 context = multiprocessing.get_context("spawn")
-                self._pool = ProcessPoolExecutor(max_workers=CHART_RUNNING, mp_context=context)
+                self._pool = ProcessPoolExecutor(
+                    max_workers=CHART_RUNNING, mp_context=context, initializer=_drawing_process
+                )
             loop = asyncio.get_running_loop()
             chart = await loop.run_in_executor(self._pool, draw, snapshot())
             self._last = (time.monotonic(), chart)
