@@ -243,6 +243,7 @@ def serve_viewers(url: str, count: int) -> None:
             for task in tasks:
                 task.cancel()
             await asyncio.gather(*tasks, return_exceptions=True)
+        stats["cpu"] = time.process_time()
         print(json.dumps(stats), flush=True)
 
     asyncio.run(viewing())
@@ -522,6 +523,7 @@ def publish_viewers(folder: str, kits: int, speed: float, count: int, console: C
                 got.get("busy", "-"),
                 got.get("events", "-"),
                 got.get("errors", "-"),
+                f"{got['cpu']:.1f}" if "cpu" in got else "-",
                 f"{got['load before']:.2f} / {got['load after']:.2f}",
             )
         )
@@ -536,7 +538,7 @@ def publish_viewers(folder: str, kits: int, speed: float, count: int, console: C
     header = ["viewers", "presses", "median [ms]", "p95 [ms]", "max [ms]"]
     header += [f"p95 ≤ {TARGET_PRESS_MS:.0f} ms", "solve median [ms]", "charts served"]
     header += ["first chart after [s]"]
-    header += ["charts refused (503)", "stream events", "errors", "load"]
+    header += ["charts refused (503)", "stream events", "errors", "viewers' CPU [s]", "load"]
     print(markdown_table(header, rows))
     base, loaded = (float(row[3]) for row in rows)
     print(f"\np95 with {count} viewers against none: {loaded / base:.2f}x.")

@@ -185,6 +185,7 @@ class LiveCell:
             lifespan="off",
         )
         self.server = uvicorn.Server(config)
+        self.charts.start()  # in the background, at a lower priority
         self._serving = asyncio.create_task(self.server.serve(sockets=[sock]), name="web")
         while not self.server.started:
             if self._serving.done():

@@ -2,7 +2,7 @@
 
 Drawing a chart with matplotlib takes tens of milliseconds of Python: in the coordinator's
 process it would hold the interpreter the executor needs, so it is done in a process of its
-own (started on the first request, at a lower priority than the coordinator's), one chart
+own (started with the cell, at a lower priority than the coordinator's), one chart
 at a time, a few requests waiting at most (`guard.Gate`; beyond, 503), and a chart just
 drawn is served again for half a second to whoever asks: viewers cost the coordinator a
 snapshot, never a drawing.
@@ -22,7 +22,7 @@ from cokitting.cell.snapshot import CellSnapshot
 from cokitting.cell.web.guard import CHART_FRESH_SECONDS, CHART_RUNNING, CHART_WAITING, Gate
 
 #: How much lower the drawing process's priority is than the coordinator's (nice).
-DRAWING_NICENESS = 10
+DRAWING_NICENESS = 5
 
 
 def _drawing_process() -> None:
@@ -56,15 +56,20 @@ class ChartDrawer:
         async with self.gate.enter():
             if self._last is not None and time.monotonic() - self._last[0] < self.fresh_seconds:
                 return self._last[1]
-            if self._pool is None:
-                context = multiprocessing.get_context("spawn")
-                self._pool = ProcessPoolExecutor(
-                    max_workers=CHART_RUNNING, mp_context=context, initializer=_drawing_process
-                )
             loop = asyncio.get_running_loop()
-            chart = await loop.run_in_executor(self._pool, draw, snapshot())
+            chart = await loop.run_in_executor(self.start(), draw, snapshot())
             self._last = (time.monotonic(), chart)
             return chart
+
+    def start(self) -> ProcessPoolExecutor:
+        """The drawing process, started (importing matplotlib) if it is not yet."""
+        if self._pool is None:
+            context = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(
+                max_workers=CHART_RUNNING, mp_context=context, initializer=_drawing_process
+            )
+            self._pool.submit(int)  # starts the process now, not on the first chart
+        return self._pool
 
     def close(self) -> None:
         if self._pool is not None:
