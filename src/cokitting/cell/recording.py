@@ -136,14 +136,7 @@ class PatientWriter:
         self._closing.set()
         self._jobs.put(None)
         self._thread.join(timeout + BACKOFF_MAX)
-        lost = self.lost
-        while True:
-            try:
-                job = self._jobs.get_nowait()
-            except queue.Empty:
-                break
-            if job is not None:
-                lost += max(len(job.entries), 1)
+        lost = self.lost + sum(max(len(job.entries), 1) for job in self._take_queued())
         if lost:
             log.error("run %d: %d entries could not be stored", self.run_id, lost)
         return lost
@@ -202,17 +195,21 @@ class PatientWriter:
                 return "dropped"
 
     def _put_back(self, job: _Job) -> None:
-        """A job given up on close is counted as lost with the rest of the queue."""
-        rest = [job]
+        """A job given up on close goes back first in the queue, to be counted as lost with
+        the rest of it."""
+        for item in (job, *self._take_queued()):
+            self._jobs.put(item)
+
+    def _take_queued(self) -> list[_Job]:
+        """The jobs in the queue, taken out of it."""
+        jobs: list[_Job] = []
         while True:
             try:
                 item = self._jobs.get_nowait()
             except queue.Empty:
-                break
+                return jobs
             if item is not None:
-                rest.append(item)
-        for item in rest:
-            self._jobs.put(item)
+                jobs.append(item)
 
     def _set(self, state: StoreState) -> None:
         if state != self.state:
