@@ -142,17 +142,18 @@ def create_app(
     async def supervisor_page() -> HTMLResponse:
         return _page("supervisor.html")
 
-    @app.get("/api/state")
-    async def state() -> WorkerView:
-        return cell.worker_views.value
+    # The views as last pushed, encoded once for every request (none is made per request).
+    @app.get("/api/state", response_model=WorkerView)
+    async def state() -> Response:
+        return _json(cell.worker_views)
 
-    @app.get("/api/supervisor")
-    async def supervisor() -> SupervisorView:
-        return cell.supervisor_view()
+    @app.get("/api/supervisor", response_model=SupervisorView)
+    async def supervisor() -> Response:
+        return _json(cell.supervisor_views)
 
-    @app.get("/api/link")
-    async def link() -> LinkView:
-        return cell.link_views.value
+    @app.get("/api/link", response_model=LinkView)
+    async def link() -> Response:
+        return _json(cell.link_views)
 
     @app.get("/api/rack.svg")
     async def rack_drawing() -> Response:
@@ -195,6 +196,10 @@ def create_app(
         return _event_stream(streams, hubs)
 
     return app
+
+
+def _json(hub: Hub[Any]) -> Response:
+    return Response(hub.encoded(), media_type="application/json")
 
 
 def _event_stream(streams: Gate, hubs: Mapping[str, Hub[Any]]) -> StreamingResponse:
