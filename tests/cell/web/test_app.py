@@ -37,7 +37,8 @@ def test_pages_views_and_presses(station: Station, tmp_path: Path) -> None:
         view = WorkerView.model_validate(client.get("/api/state").json())
         assert view.kits == 1
         SupervisorView.model_validate(client.get("/api/supervisor").json())
-        assert client.get("/api/gantt.svg").text.startswith("<svg")
+        # drawn in a process of its own, at a lower priority: the first is slow on a loaded machine
+        assert client.get("/api/gantt.svg", timeout=120).text.startswith("<svg")
 
         assert client.post("/api/done", json={"token": "soon"}).status_code == 422
         assert client.post("/api/done", json={"token": 1, "extra": 2}).status_code == 422

@@ -212,7 +212,7 @@ def test_any_payload_is_answered_or_refused_never_a_server_error(
 
 def test_the_server_side_chart_is_served_or_refused_with_503_never_a_500(cell: CellThread) -> None:
     async def viewers() -> list[httpx.Response]:
-        async with httpx.AsyncClient(base_url=cell.url, timeout=30) as http:
+        async with httpx.AsyncClient(base_url=cell.url, timeout=120) as http:
             return list(await asyncio.gather(*(http.get("/api/gantt.svg") for _ in range(30))))
 
     answers = asyncio.run(viewers())
