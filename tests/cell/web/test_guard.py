@@ -74,7 +74,7 @@ def test_a_request_naming_another_host_is_refused(client: httpx.Client) -> None:
     refused = client.post("/api/done", json=token, headers={"Host": f"{HOSTILE}:8000"})
     assert refused.status_code == 400
     assert client.get("/api/state", headers={"Host": "localhost"}).status_code == 200
-    assert worker_view(client).version == before.version
+    assert worker_view(client).token == before.token  # nothing confirmed
 
 
 def test_a_press_from_another_sites_page_is_refused(client: httpx.Client, cell: CellThread) -> None:
