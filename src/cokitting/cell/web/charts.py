@@ -4,7 +4,7 @@ Drawing a chart with matplotlib takes tens of milliseconds of Python: in the coo
 process it would hold the interpreter the executor needs, so it is done in a process of its
 own (started with the cell, at a lower priority than the coordinator's), one chart
 at a time, a few requests waiting at most (`guard.Gate`; beyond, 503), and a chart just
-drawn is served again for half a second to whoever asks: viewers cost the coordinator a
+drawn is served again for two seconds to whoever asks: viewers cost the coordinator a
 snapshot, never a drawing.
 """
 
@@ -22,7 +22,7 @@ from cokitting.cell.snapshot import CellSnapshot
 from cokitting.cell.web.guard import CHART_FRESH_SECONDS, CHART_RUNNING, CHART_WAITING, Gate
 
 #: How much lower the drawing process's priority is than the coordinator's (nice).
-DRAWING_NICENESS = 5
+DRAWING_NICENESS = 10
 
 
 def _drawing_process() -> None:

@@ -34,7 +34,7 @@ MAX_STREAMS = 64
 CHART_RUNNING = 1
 CHART_WAITING = 8
 #: How long a chart drawn on the server is served again to whoever asks [s].
-CHART_FRESH_SECONDS = 0.5
+CHART_FRESH_SECONDS = 2.0
 #: What a refused request is told to wait before asking again [s].
 RETRY_AFTER_SECONDS = 1
 
