@@ -93,7 +93,7 @@ def schedule_command(
     files: Annotated[
         list[str], typer.Argument(help="Instance files (JSON); - reads standard input.")
     ],
-    solver: Annotated[SolverName, typer.Option(help="The backend.")] = "cpsat",
+    solver: Annotated[SolverName, typer.Option(help="The backend.")] = SolverName.CPSAT,
     time_limit: Annotated[
         float, typer.Option(parser=positive, metavar="SECONDS", help="Seconds per solve.")
     ] = DEFAULT_TIME_LIMIT,

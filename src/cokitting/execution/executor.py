@@ -13,7 +13,8 @@ is idle and (a) every pick that the plan puts before it and that conflicts with 
 agent, or a crossing pair: robot at ``X_i <=`` human at ``X_j``) has ended; (b) in a first
 schedule, a robot pick of an object in ``L`` waits for the end of the box change; (c) the
 safety interlock: whatever the plan says, no agent starts a pick that would cross the
-other agent's task under way.
+other agent's task under way; (d) the packing order: whatever the plan says, a pick never
+starts before the picks it must follow (``before``) have ended.
 
 Modes: ``human`` (the human changes the box, then picks everything), ``offline`` (one plan
 per kit, ``F = 1``), ``online`` (as offline, plus a re-plan of the objects not yet started,
@@ -76,7 +77,7 @@ from cokitting.execution.records import (
     ReplanNote,
     TimerNote,
 )
-from cokitting.model import Agent, Instance, KitObject, Pick, Schedule
+from cokitting.model import Agent, Instance, KitObject, Pick, Schedule, remaining_objects
 from cokitting.scheduling import DEFAULT_TIME_LIMIT, build_problem, human_only_plan, solve
 
 #: Decides a plan for an instance; the second argument is the previous plan, as a hint.
@@ -132,6 +133,9 @@ class Kit:
         ids = [o.id for o in self.objects]
         if len(set(ids)) != len(ids):
             raise ValueError(f"a kit holds each object once, got {ids}")
+        outside = sorted({i for o in self.objects for i in o.before} - set(ids))
+        if outside:
+            raise ValueError(f"the packing order names objects not in the kit: {outside}")
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -203,6 +207,10 @@ def _unusable(instance: Instance, schedule: Schedule) -> str:
     for pick in schedule.picks:
         if pick.agent == Agent.ROBOT and not instance.object(pick.object).robot_can_pick:
             return f"the plan gives {pick.object} to the robot, which cannot pick it"
+    for obj in instance.objects:  # rule (d) would hold a pick the plan puts first for ever
+        for later in obj.before:
+            if schedule.pick(later).start < schedule.pick(obj.id).end - EPSILON:
+                return f"the plan starts {later} before {obj.id} is in the box"
     return ""
 
 
@@ -588,6 +596,8 @@ class Executor:
             and self._box_change_end is None
         ):
             return False  # rule (b)
+        if any(pick.object in o.before and o.id not in self._ended for o in self._objects.values()):
+            return False  # rule (d)
         x = self._objects[pick.object].x
         if pick.agent == Agent.ROBOT:
             other_task = self._human
@@ -635,7 +645,8 @@ class Executor:
     def _replan(self, t: float, cause: Cause) -> None:
         """Plan the objects not yet started, from the agents' current state (F = 0)."""
         kit = self.kits[self._kit]
-        objects = self._planned(tuple(o for o in kit.objects if o.id in self._pending), t)
+        pending = [o.id for o in kit.objects if o.id in self._pending]
+        objects = self._planned(remaining_objects(kit.objects, pending), t)
         t_rem_h = self._human_remaining(t)
         robot = self._robot
         t_rem_r = 0.0
@@ -654,9 +665,18 @@ class Executor:
             robot_remaining=t_rem_r,
             human_x=self._human_x,
             robot_x=robot_x,
+            human_task_before=self._task_before(self._human, kit, pending),
+            robot_task_before=self._task_before(robot, kit, pending),
         )
         human_task_end = None if self._human is None else t + t_rem_h
         self._make_plan(t, cause, instance, self._hint(t), human_task_end)
+
+    @staticmethod
+    def _task_before(task: _Task | None, kit: Kit, pending: list[str]) -> tuple[str, ...]:
+        """The objects not started that the packing order puts after the pick under way."""
+        if task is None or task.object is None:
+            return ()
+        return remaining_objects(kit.objects, [task.object, *pending])[0].before
 
     def _human_remaining(self, t: float) -> float:
         task = self._human
@@ -676,10 +696,11 @@ class Executor:
                 robot = self.durations.planning_duration(Agent.ROBOT, obj.id, robot, t)
             if (human, robot) != (obj.human_duration, obj.robot_duration):
                 update |= {"human_duration": human, "robot_duration": robot}
+            pin = self._pins.get(obj.id, obj.agent)
             if not self._robot_available and obj.robot_can_pick:
                 update["robot_can_pick"] = False
-            pin = self._pins.get(obj.id)
-            if pin is not None and (pin == Agent.HUMAN or self._robot_available):
+                pin = None if pin == Agent.ROBOT else pin
+            if pin != obj.agent:
                 update["agent"] = pin
             planned.append(obj.model_copy(update=update) if update else obj)
         return tuple(planned)
