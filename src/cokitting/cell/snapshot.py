@@ -75,6 +75,8 @@ class LinkState:
     last_refused: tuple[str, ...]
     version: int = 0  # the protocol version spoken (0 while down)
     holding: bool = False  # the robot waits above the box
+    declined: int = 0  # picks the controller refused for now (BUSY, NOT_READY), retries too
+    declining: str = ""  # the pick it refuses now, and why ("" once taken)
 
 
 @dataclass(frozen=True)
@@ -135,3 +137,4 @@ class CellSnapshot:
     may_give: str | None = None  # the worker's pick the robot may take ("Robot, take it")
     may_take: str | None = None  # the robot's pick not started the worker may take
     owner: str = ""  # the coordinator driving the run (its lease)
+    store_delayed: float = 0.0  # seconds the store has refused the run's writes (0: it takes them)

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from cokitting.cell.recording import DEFAULT_STORE_PATIENCE
 from cokitting.cell.setup import DEFAULT_PRESS_GUARD, DEFAULT_ROBOT_TIMEOUT
 from cokitting.cli.app import DbOption, StationArgument, commands, fail, positive, station_of
 from cokitting.cli.console import err, out
@@ -68,6 +69,14 @@ def cell_command(
         str, typer.Option(help="sim (the embedded controller simulator) or HOST:PORT.")
     ] = "sim",
     host: Annotated[str, typer.Option(help="Address the screens are served on.")] = "127.0.0.1",
+    allow_host: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="NAME",
+            help="A host name the screens are reached by, besides 127.0.0.1, localhost and "
+            "--host (repeatable); requests naming any other are refused.",
+        ),
+    ] = None,
     port: Annotated[
         int, typer.Option(min=0, max=65535, help="Port the screens are served on.")
     ] = 8000,
@@ -103,6 +112,15 @@ def cell_command(
             "run before the kit is planned without it.",
         ),
     ] = DEFAULT_ROBOT_TIMEOUT,
+    store_patience: Annotated[
+        float,
+        typer.Option(
+            parser=positive,
+            metavar="SECONDS",
+            help="How long the run store may refuse to record (locked, busy) before the run "
+            "is failed; meanwhile the run goes on and its records are held in order.",
+        ),
+    ] = DEFAULT_STORE_PATIENCE,
     autostart: Annotated[
         bool,
         typer.Option(
@@ -145,6 +163,7 @@ def cell_command(
             worker_model=start,
             robot_timeout=robot_timeout,
             autostart=autostart,
+            store_patience=store_patience,
         )
     except (StationError, ValueError) as exc:
         fail(str(exc))
@@ -153,7 +172,13 @@ def cell_command(
     except StoreError as exc:
         fail(str(exc))
     robot_option = address or EmbeddedRobot(reachable(station), station.rack.length, speed)
-    options = CellOptions(robot=robot_option, host=host, port=port, fresh=fresh)
+    options = CellOptions(
+        robot=robot_option,
+        host=host,
+        port=port,
+        fresh=fresh,
+        allowed_hosts=tuple(allow_host or ()),
+    )
     planner = SolverPlanner(station.simulation.solver, time_limit)
     _log_to_stderr(verbose)
     with contextlib.suppress(KeyboardInterrupt):
@@ -245,7 +270,8 @@ def robot_sim_command(
     ] = 1.0,
 ) -> None:
     """Run the robot controller simulator. Type Enter to press the worker's button; drop,
-    garbage, mute, deaf, unmute to rehearse faults; status; quit."""
+    garbage, mute, deaf, unmute, hold (refuse every pick NOT_READY), release to rehearse
+    faults; status; quit."""
     from cokitting.cell.robot_sim import RobotSimulator
     from cokitting.cell.setup import reachable
 
@@ -262,7 +288,10 @@ async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> Non
     except OSError as exc:
         fail(f"--host/--port: cannot listen on {host}:{port}: {exc.strerror or exc}")
     out.print(f"robot controller simulator on {address[0]}:{address[1]}", markup=False)
-    err.print("Enter: press the button · drop · garbage · mute · deaf · unmute · status · quit")
+    err.print(
+        "Enter: press the button · drop · garbage · mute · deaf · unmute · hold · release · "
+        "status · quit"
+    )
     loop = asyncio.get_running_loop()
     stop = asyncio.Event()
 
@@ -288,6 +317,12 @@ async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> Non
             case "unmute":
                 simulator.resume_answering()
                 err.print("answering again")
+            case "hold":
+                simulator.refuse_picks()
+                err.print("refusing every pick: NOT_READY")
+            case "release":
+                simulator.refuse_picks(None)
+                err.print("taking picks again")
             case "status" | "s":
                 err.print(simulator.status().encode(), markup=False)
             case "quit" | "q" | "exit":
