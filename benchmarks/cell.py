@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import itertools
 import json
 import os
 import re
@@ -270,6 +271,10 @@ def viewers(url: str, count: int) -> Iterator[dict[str, float]]:
         stats.update(json.loads(out.strip().splitlines()[-1]))
 
 
+#: Numbers the live runs of one benchmark, each in its own store.
+_RUN_NUMBERS = itertools.count(1)
+
+
 def measure_presses(
     folder: str,
     kits: int,
@@ -281,7 +286,7 @@ def measure_presses(
 ) -> tuple[list[float], list[float], list[float], str, dict[str, Any]]:
     """One live run: the presses' times, the plans' solve times and the supervisor's chart
     updates, in milliseconds; the store's URL; and what the viewers got, with the load."""
-    db = f"sqlite:///{folder}/runs-{int(supervisor)}-{viewer_count}.db"
+    db = f"sqlite:///{folder}/runs-{next(_RUN_NUMBERS)}.db"  # a store of its own per run
     process, url = start_cell(
         "--kits", str(kits), "--speed", str(speed), "--port", "0", "--db", db,
         "--fresh", "--exit-when-done",
