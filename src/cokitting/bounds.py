@@ -18,8 +18,11 @@ MAX_PICK_SECONDS: Final = 3600.0
 MAX_TIME_LIMIT_SECONDS: Final = 3600.0
 #: A pick's strain: a REBA score, 1 to 15 (0 for no strain at all).
 MAX_STRAIN: Final = 15.0
-#: A rack's length and any position along it, metres.
+#: A rack's length, metres.
 MAX_RACK_METRES: Final = 100.0
+#: A position along the rack's axis in a plan, metres: as far as the robot protocol's
+#: positions go (three digits), for a flange reported beyond the rack.
+MAX_POSITION_METRES: Final = 1000.0
 #: A load in the hand or an object's weight, kg.
 MAX_LOAD_KG: Final = 100.0
 #: An object's height above the floor, cm.
@@ -76,9 +79,9 @@ PlanSeconds = Annotated[
 TimeLimit = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0, le=MAX_TIME_LIMIT_SECONDS)]
 #: A pick's REBA strain.
 Strain = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0, le=MAX_STRAIN)]
-#: A position along the rack, metres.
+#: A position along the rack's axis, metres.
 Position = Annotated[
-    float, Strict(), Field(allow_inf_nan=False, ge=-MAX_RACK_METRES, le=MAX_RACK_METRES)
+    float, Strict(), Field(allow_inf_nan=False, ge=-MAX_POSITION_METRES, le=MAX_POSITION_METRES)
 ]
 #: A share: alpha, a probability.
 Fraction = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0, le=1)]

@@ -183,6 +183,8 @@ class LinkView(_View):
     last_refused: tuple[str, ...]
     held: str | None  # a pick held back by the interlock
     holding: bool  # the robot waits above the box
+    declined_picks: int = 0  # the controller's refusals of picks for now, retries included
+    declining: str = ""  # the pick it refuses now and why, e.g. "job 3 (12): NOT_READY"
 
 
 _DONE = {Agent.HUMAN: ObjectState.DONE_HUMAN, Agent.ROBOT: ObjectState.DONE_ROBOT}
@@ -251,6 +253,8 @@ def worker_view(cell: CellSnapshot) -> WorkerView:
         message += " The robot is offline; reconnecting."
         if not cell.robot_available:
             message += " Its picks are planned for you meanwhile."
+    if cell.store_delayed and instruction not in (Instruction.FINISHED, Instruction.FAULT):
+        message += " Recording is delayed (the run store is busy): carry on, nothing is lost."
     label = ""
     if object_id is not None:
         with contextlib.suppress(KeyError):
@@ -438,4 +442,6 @@ def link_view(cell: CellSnapshot) -> LinkView:
         last_refused=link.last_refused,
         held=robot.object if robot is not None and cell.held else None,
         holding=link.holding,
+        declined_picks=link.declined,
+        declining=link.declining,
     )
