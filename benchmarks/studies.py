@@ -13,8 +13,8 @@ from _tables import markdown_table, published
 from cokitting.execution import Cause, KitRecord, change_percent
 from cokitting.model import Agent
 from cokitting.simulation.alpha_study import AlphaStudy, alpha_study
+from cokitting.simulation.cluster import ClusterKind, ClusterSpec, TaskRunner, open_runner
 from cokitting.simulation.experiment import VARIANTS, Experiment, experiment
-from cokitting.simulation.parallel import default_workers
 from cokitting.station import Station, default_station
 
 ALPHA_TARGET_SECONDS = 60.0
@@ -45,7 +45,7 @@ def kits_of(result: Experiment, variant: str) -> list[KitRecord]:
     return [k for r in result.results(variant) for k in r.result.kits]
 
 
-def sensitivity(station: Station, workers: int) -> None:
+def sensitivity(station: Station, runner: TaskRunner) -> None:
     variants = [v for v in VARIANTS if v.name != "human"]
     rows = []
     for cv in HUMAN_CVS:
@@ -53,7 +53,7 @@ def sensitivity(station: Station, workers: int) -> None:
             with_human_cv(station, cv),
             cycles=SENSITIVITY_CYCLES,
             variants=variants,
-            workers=workers,
+            runner=runner,
         )
         offline = result.metrics("offline")
         row: list[object] = [cv, len(offline.kits), f"{result.overrun('offline'):+.1f} %"]
@@ -86,8 +86,8 @@ def alpha_tables(study: AlphaStudy, seconds: float, workers: int) -> None:
     statuses = ", ".join(f"{n} {status}" for status, n in sorted(study.statuses.items()))
     print(
         f"{study.solves} first schedules ({len(study.sizes)} sizes x {len(study.alphas)} alphas "
-        f"x {study.kits} kits; {statuses}) on {workers} cores in {seconds:.1f} s ({verdict} the "
-        f"{ALPHA_TARGET_SECONDS:.0f} s target).\n"
+        f"x {study.kits} kits; {statuses}) on {workers} Dask workers in {seconds:.1f} s "
+        f"({verdict} the {ALPHA_TARGET_SECONDS:.0f} s target).\n"
     )
     solves = []
     for size in study.sizes:
@@ -127,15 +127,16 @@ def alpha_tables(study: AlphaStudy, seconds: float, workers: int) -> None:
     )
 
 
-def experiment_tables(station: Station, workers: int) -> None:
+def experiment_tables(station: Station, runner: TaskRunner) -> None:
     started = time.perf_counter()
-    result = experiment(station, workers=workers)
+    result = experiment(station, runner=runner)
     seconds = time.perf_counter() - started
+    workers = runner.workers
     plans = sum(len(r.result.plans) for r in result.runs)
     kits = sum(len(r.result.kits) for r in result.runs)
     print(
         f"{result.cycles} cycles x {len(result.variants)} variants: {len(result.runs)} runs, "
-        f"{kits} kits, {plans} plans on {workers} cores in {seconds:.1f} s.\n"
+        f"{kits} kits, {plans} plans on {workers} Dask workers in {seconds:.1f} s.\n"
     )
     human = result.metrics("human")
     rows = []
@@ -171,15 +172,15 @@ def experiment_tables(station: Station, workers: int) -> None:
 
 def main() -> None:
     station = default_station()
-    workers = default_workers()
-    with published("studies-alpha"):
-        started = time.perf_counter()
-        study = alpha_study(station, workers=workers)
-        alpha_tables(study, time.perf_counter() - started, workers)
-    with published("studies-experiment"):
-        experiment_tables(station, workers)
-    with published("studies-sensitivity"):
-        sensitivity(station, workers)
+    with open_runner(ClusterSpec(ClusterKind.LOCAL)) as runner:  # every core, as cokit study
+        with published("studies-alpha"):
+            started = time.perf_counter()
+            study = alpha_study(station, runner=runner)
+            alpha_tables(study, time.perf_counter() - started, runner.workers)
+        with published("studies-experiment"):
+            experiment_tables(station, runner)
+        with published("studies-sensitivity"):
+            sensitivity(station, runner)
 
 
 if __name__ == "__main__":

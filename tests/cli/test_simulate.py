@@ -8,11 +8,13 @@ import json
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 from typer.testing import CliRunner, Result
 
@@ -153,7 +155,7 @@ def test_runs_and_report_refuse_a_store_that_does_not_exist(tmp_path: Path) -> N
 def test_study_alpha_writes_its_report_and_data(tmp_path: Path) -> None:
     out = tmp_path / "alpha"
     result = cokit(
-        "study", "alpha", "--kits", "2", "--sizes", "3,4", "--workers", "1", "--out", str(out)
+        "study", "alpha", "--kits", "2", "--sizes", "3,4", "--cluster", "none", "--out", str(out)
     )  # --out: the old spelling of --out-dir, still taken a while
     assert result.exit_code == 0, result.stderr
     assert "--out is deprecated" in result.stderr and "use --out-dir" in result.stderr
@@ -167,7 +169,7 @@ def test_study_alpha_writes_its_report_and_data(tmp_path: Path) -> None:
 def test_study_experiment_stores_every_run_with_its_baseline(tmp_path: Path, db: str) -> None:
     out = tmp_path / "experiment"
     result = cokit(
-        "study", "experiment", "--cycles", "1", "--objects", "12", "--workers", "1",
+        "study", "experiment", "--cycles", "1", "--objects", "12", "--cluster", "none",
         "--db", db, "--out-dir", str(out),
     )  # fmt: skip
     assert result.exit_code == 0, result.stderr
@@ -183,25 +185,38 @@ def test_study_experiment_stores_every_run_with_its_baseline(tmp_path: Path, db:
     assert all(r["baseline"] == human for r in runs if r["mode"] != "human")
 
 
-@pytest.mark.slow
-def test_ctrl_c_stops_the_experiment_and_the_store_keeps_each_run_as_far_as_it_went(
-    tmp_path: Path, db: str
-) -> None:
+def study_experiment(db: str, out: Path, *options: str) -> subprocess.Popen[str]:
+    """A real ``cokit study experiment`` on a local cluster of two workers, in a session of
+    its own, so that a signal reaches it and its workers as a terminal's would."""
     command = [sys.executable, "-c", "from cokitting.cli import main; main()", "study",
-               "experiment", "--cycles", "2", "--workers", "2", "--db", db,
-               "--out-dir", str(tmp_path / "experiment")]  # fmt: skip
-    # a session of its own, so that Ctrl-C reaches it and its workers as a terminal's would
-    study = subprocess.Popen(
+               "experiment", "--cycles", "2", "--cluster", "local", "--workers", "2",
+               "--db", db, "--out-dir", str(out), *options]  # fmt: skip
+    return subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
     )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("signum", "status", "whole_group"),
+    [(signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)],
+    ids=["ctrl-c", "sigterm"],
+)
+def test_a_signal_stops_the_experiment_and_the_store_keeps_each_run_as_far_as_it_went(
+    tmp_path: Path, db: str, signum: int, status: int, whole_group: bool
+) -> None:
+    study = study_experiment(db, tmp_path / "experiment")
     try:
         picked = _wait_for_a_solver_run_with_picks(db, study)
-        os.killpg(study.pid, signal.SIGINT)
-        out, errors = study.communicate(timeout=60)
+        if whole_group:  # Ctrl-C: the terminal signals the command and its workers
+            os.killpg(study.pid, signum)
+        else:  # kill PID: the command alone
+            os.kill(study.pid, signum)
+        out, errors = study.communicate(timeout=120)
     finally:
         if study.poll() is None:
             os.killpg(study.pid, signal.SIGKILL)
-    assert study.returncode == 130, errors
+    assert study.returncode == status, errors
     assert out == ""
     assert "interrupted" in errors and "Traceback" not in errors
     with RunStore(db) as store:
@@ -209,9 +224,127 @@ def test_ctrl_c_stops_the_experiment_and_the_store_keeps_each_run_as_far_as_it_w
         kept = {r.id: store.load(r.id) for r in runs}
     assert len(runs) < 2 * 4  # the runs never started are not kept
     assert {r.status for r in runs} <= {RunStatus.FINISHED, RunStatus.INTERRUPTED}
+    assert kept[picked[0]].summary.status == RunStatus.INTERRUPTED
     assert len(kept[picked[0]].picks) >= picked[1]  # what it had recorded is still there
     baselines = {r.label.split()[1]: r.id for r in runs if r.mode == "human"}
     assert all(r.baseline_id == baselines[r.label.split()[1]] for r in runs if r.mode != "human")
+    _assert_nothing_left_running(study.pid)
+
+
+@pytest.mark.slow
+def test_workers_that_die_mark_their_runs_failed(tmp_path: Path, db: str) -> None:
+    study = study_experiment(db, tmp_path / "experiment")
+    try:
+        picked = _wait_for_a_solver_run_with_picks(db, study)
+        for process in _workers_of(study.pid):
+            process.kill()  # SIGKILL: killed, or out of memory
+        out, errors = study.communicate(timeout=120)
+    finally:
+        if study.poll() is None:
+            os.killpg(study.pid, signal.SIGKILL)
+    assert study.returncode == 1, errors
+    assert out == ""
+    assert "a worker died" in errors and "marked failed" in errors
+    assert "Traceback" not in errors
+    with RunStore(db) as store:
+        runs = {r.id: r for r in store.runs()}
+        dead = store.load(picked[0])
+    assert dead.summary.status == RunStatus.FAILED
+    assert len(dead.picks) >= picked[1]  # what it had recorded is still there
+    # the runs under way elsewhere when the study stopped are interrupted, the rest removed
+    assert {r.status for r in runs.values()} <= {
+        RunStatus.FINISHED,
+        RunStatus.FAILED,
+        RunStatus.INTERRUPTED,
+    }
+    assert RunStatus.QUEUED not in {r.status for r in runs.values()}
+    assert not psutil.pid_exists(study.pid) or psutil.Process(study.pid).status() == "zombie"
+
+
+def _workers_of(pid: int) -> list[psutil.Process]:
+    """The Dask worker processes a command started (not multiprocessing's tracker)."""
+    return [
+        child
+        for child in psutil.Process(pid).children(recursive=True)
+        if "resource_tracker" not in " ".join(child.cmdline())
+    ]
+
+
+def _assert_nothing_left_running(pid: int) -> None:
+    assert not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
+
+
+def _unused_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+@pytest.mark.slow
+def test_a_scheduler_that_does_not_answer_is_refused_by_name(db: str) -> None:
+    address = f"tcp://127.0.0.1:{_unused_port()}"
+    result = cokit("study", "alpha", "--kits", "1", "--sizes", "3", "--cluster", address)
+    assert result.exit_code == 2
+    assert result.stdout == ""
+    assert f"no Dask scheduler answers at {address} within" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--cluster", "tcp://10.1.2.3:8786"], "SQLite file on this machine"),
+        (["--cluster", "somewhere"], "is not none, local or a scheduler address"),
+        (["--cluster", "none", "--workers", "2"], "runs in this process alone"),
+    ],
+)
+def test_a_cluster_the_study_cannot_use_is_refused_by_name(
+    args: list[str], message: str, db: str
+) -> None:
+    result = cokit("study", "experiment", "--cycles", "1", "--db", db, *args)
+    assert result.exit_code == 2
+    assert result.stdout == ""
+    assert message in result.stderr.replace("\n", " ")
+    assert "Traceback" not in result.stderr
+
+
+@pytest.mark.slow
+def test_a_study_runs_on_a_dask_cluster_started_by_hand(tmp_path: Path) -> None:
+    """``dask scheduler`` and ``dask worker`` as an operator would start them: the same
+    answer as in this process."""
+    dask = str(Path(sys.executable).with_name("dask"))
+    port = _unused_port()
+    address = f"tcp://127.0.0.1:{port}"
+    started = [
+        subprocess.Popen(
+            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+             "--dashboard-address", ":0"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        ),
+    ]  # fmt: skip
+    try:
+        started.append(
+            subprocess.Popen(
+                [dask, "worker", address, "--nthreads", "1", "--nworkers", "1",
+                 "--dashboard-address", ":0"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+            )
+        )  # fmt: skip
+        answers = {}
+        for cluster in ("none", address):
+            out = tmp_path / cluster.replace("/", "_").replace(":", "_")
+            result = cokit(
+                "study", "alpha", "--kits", "2", "--sizes", "3", "--seed", "3",
+                "--cluster", cluster, "--out-dir", str(out),
+            )  # fmt: skip
+            assert result.exit_code == 0, result.stderr
+            points = json.loads((out / "alpha-study.json").read_text())["points"]
+            answers[cluster] = [{**p, "solve_seconds": None} for p in points]
+        assert answers[address] == answers["none"]
+    finally:
+        for process in reversed(started):
+            os.killpg(process.pid, signal.SIGTERM)
+            process.wait(timeout=60)
 
 
 def _wait_for_a_solver_run_with_picks(db: str, study: subprocess.Popen[str]) -> tuple[int, int]:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from cokitting.simulation.alpha_study import alpha_study
+from cokitting.simulation.alpha_study import AlphaStudy, alpha_study
+from cokitting.simulation.cluster import TaskRunner
 from cokitting.station import default_station
 
 
 def test_alpha_study_trades_makespan_for_strain() -> None:
-    study = alpha_study(default_station(), kits=4, sizes=(3, 6), alphas=(1.0, 0.5, 0.1), workers=1)
+    study = alpha_study(default_station(), kits=4, sizes=(3, 6), alphas=(1.0, 0.5, 0.1))
     assert study.solves == 2 * 4 * 3
     assert study.statuses == {"optimal": 24}
     for size in (3, 6):
@@ -26,16 +27,24 @@ def test_alpha_study_trades_makespan_for_strain() -> None:
     assert table.baseline.solver == "human-only"
 
 
-@pytest.mark.slow
-def test_alpha_study_runs_over_two_processes_with_the_same_result() -> None:
-    station = default_station()
-    inline, pooled = (
-        alpha_study(station, kits=2, sizes=(3,), alphas=(1.0, 0.4), seed=5, workers=w)
-        for w in (1, 2)
-    )
-    assert [(p.kit, p.alpha, p.makespan, p.strain) for p in pooled.points] == [
-        (p.kit, p.alpha, p.makespan, p.strain) for p in inline.points
+def every_point(study: AlphaStudy) -> list[tuple[object, ...]]:
+    """Every point but its solve time, which is the machine's."""
+    return [
+        (p.size, p.kit, p.alpha, p.status, p.makespan, p.strain, p.objective) for p in study.points
     ]
+
+
+@pytest.mark.slow
+def test_alpha_study_gives_the_same_answer_in_process_and_on_one_or_two_workers(
+    local_runners: dict[int, TaskRunner],
+) -> None:
+    station = default_station()
+    inline = alpha_study(station, kits=2, sizes=(3, 5), alphas=(1.0, 0.4), seed=5)
+    for workers in (1, 2):
+        spread = alpha_study(
+            station, kits=2, sizes=(3, 5), alphas=(1.0, 0.4), seed=5, runner=local_runners[workers]
+        )
+        assert every_point(spread) == every_point(inline)
 
 
 def test_progress_counts_the_kits_solved() -> None:
@@ -45,7 +54,6 @@ def test_progress_counts_the_kits_solved() -> None:
         kits=2,
         sizes=(3,),
         alphas=(1.0,),
-        workers=1,
         progress=lambda d, t: seen.append((d, t)),
     )
     assert seen == [(0, 2), (1, 2), (2, 2)]

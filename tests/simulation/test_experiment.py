@@ -8,7 +8,8 @@ import pytest
 
 from cokitting.execution import Distribution, Mode, SolverPlanner, run_violations
 from cokitting.model import Agent, Instance, Schedule
-from cokitting.simulation.experiment import VARIANTS, cycle_orders, experiment
+from cokitting.simulation.cluster import TaskRunner
+from cokitting.simulation.experiment import VARIANTS, Experiment, cycle_orders, experiment
 from cokitting.station import Duration, default_station
 from cokitting.store import ExperimentTag, RunStatus, RunStore
 
@@ -26,7 +27,7 @@ def test_cycles_hold_at_least_the_objects_asked_for() -> None:
 @pytest.mark.slow
 def test_experiment_runs_every_variant_on_the_same_kits() -> None:
     seen = []
-    result = experiment(default_station(), cycles=2, min_objects=14, workers=1, on_run=seen.append)
+    result = experiment(default_station(), cycles=2, min_objects=14, on_run=seen.append)
     assert len(result.runs) == len(seen) == 2 * len(VARIANTS)
     for cycle in range(2):
         kits = {
@@ -50,9 +51,13 @@ def test_experiment_runs_every_variant_on_the_same_kits() -> None:
 
 
 @pytest.mark.slow
-def test_experiment_runs_go_into_the_store_linked_to_their_baselines(tmp_path: Path) -> None:
+def test_experiment_runs_go_into_the_store_linked_to_their_baselines(
+    tmp_path: Path, local_runners: dict[int, TaskRunner]
+) -> None:
     url = f"sqlite:///{tmp_path / 'runs.db'}"
-    result = experiment(default_station(), cycles=2, min_objects=14, workers=2, store=url)
+    result = experiment(
+        default_station(), cycles=2, min_objects=14, runner=local_runners[2], store=url
+    )
     with RunStore(url) as store:
         stored = {r.id: r for r in store.runs()}
         assert sorted(stored) == sorted(r.run_id for r in result.runs if r.run_id is not None)
@@ -88,7 +93,7 @@ def test_an_interrupted_experiment_keeps_its_runs_as_far_as_they_went(
     monkeypatch.setattr(SolverPlanner, "__call__", interrupted_at_the_fifth_plan)
     url = f"sqlite:///{tmp_path / 'runs.db'}"
     with pytest.raises(KeyboardInterrupt):
-        experiment(default_station(), cycles=2, min_objects=14, workers=1, store=url)
+        experiment(default_station(), cycles=2, min_objects=14, store=url)
     with RunStore(url) as store:
         runs = sorted(store.runs(), key=lambda r: r.id)
         interrupted = store.load(runs[-1].id)
@@ -114,8 +119,31 @@ def test_with_no_variability_offline_kits_take_what_their_first_plans_said() -> 
         }
     )
     variants = [v for v in VARIANTS if v.name in ("offline", "human")]
-    result = experiment(exact, cycles=1, min_objects=14, variants=variants, workers=1)
+    result = experiment(exact, cycles=1, min_objects=14, variants=variants)
     assert result.overrun("offline") == pytest.approx(0.0, abs=1e-9)
     assert result.overrun("human") == pytest.approx(0.0, abs=1e-9)
-    noisy = experiment(station, cycles=1, min_objects=14, variants=variants, workers=1)
+    noisy = experiment(station, cycles=1, min_objects=14, variants=variants)
     assert noisy.overrun("offline") != pytest.approx(0.0, abs=1e-6)
+
+
+def every_index(result: Experiment) -> list[tuple[object, ...]]:
+    """Every index of every kit of every run, and what was picked by whom and when."""
+    return [
+        (run.cycle, run.variant, kit, run.result.end, run.result.kits)
+        for run in result.runs
+        for kit in run.result.metrics.kits
+    ]
+
+
+@pytest.mark.slow
+def test_the_experiment_gives_the_same_answer_in_process_and_on_one_or_two_workers(
+    local_runners: dict[int, TaskRunner],
+) -> None:
+    station = default_station()
+    inline = experiment(station, cycles=2, min_objects=14, seed=4)
+    for workers in (1, 2):
+        spread = experiment(
+            station, cycles=2, min_objects=14, seed=4, runner=local_runners[workers]
+        )
+        assert every_index(spread) == every_index(inline)
+    assert every_index(inline) != every_index(experiment(station, cycles=2, min_objects=14, seed=5))

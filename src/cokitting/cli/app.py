@@ -159,7 +159,16 @@ SeedOption = Annotated[
     typer.Option(min=0, max=2**63 - 1, help="Seed of the kits and the simulated agents."),
 ]
 WorkersOption = Annotated[
-    int | None, typer.Option(min=1, help="Processes to run on (default: every core).")
+    int | None,
+    typer.Option(min=1, help="Worker processes of --cluster local (default: every core)."),
+]
+ClusterOption = Annotated[
+    str,
+    typer.Option(
+        "--cluster",
+        help="Where the tasks run: none (in this process), local (a Dask cluster of this "
+        "machine's cores, for the command's length) or a Dask scheduler (tcp://host:8786).",
+    ),
 ]
 
 

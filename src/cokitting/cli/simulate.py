@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import time
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from cokitting.cli.app import (
+    ClusterOption,
     DbOption,
     SeedOption,
     StationArgument,
@@ -188,6 +188,7 @@ def study_alpha_command(
         map(str, KIT_SIZES)
     ),
     seed: SeedOption = 0,
+    cluster: ClusterOption = "local",
     workers: WorkersOption = None,
     out_dir: Annotated[
         Path, typer.Option("--out-dir", help="Folder for the report and data.")
@@ -196,9 +197,11 @@ def study_alpha_command(
     """The alpha trade-off of thesis 5.2: Figs. 5.5-5.7 and Table 5.1 on a station."""
     from rich.table import Table
 
+    from cokitting.cli.cluster import study_runner
     from cokitting.cli.console import err, out, print_wide, progress_bar
     from cokitting.report import alpha_report
     from cokitting.simulation.alpha_study import ALPHAS, alpha_study
+    from cokitting.simulation.cluster import WorkerLostError, exit_status
 
     station = station_of(station_file)
     kit_sizes = _sizes(sizes)
@@ -209,16 +212,19 @@ def study_alpha_command(
     started = time.perf_counter()
     label = f"alpha study: {kits * len(kit_sizes)} kits × {len(ALPHAS)} alphas"
     try:
-        with progress_bar(label, transient=False) as progress:
+        with (
+            study_runner(cluster, workers) as runner,
+            progress_bar(label, transient=False) as progress,
+        ):
             study = alpha_study(
-                station, kits=kits, sizes=kit_sizes, seed=seed, workers=workers, progress=progress
+                station, kits=kits, sizes=kit_sizes, seed=seed, runner=runner, progress=progress
             )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         # the study plans first schedules and executes none: it has no run for the store
         err.print(f"interrupted: nothing written to {out_dir}")
-        raise typer.Exit(130) from None
-    except BrokenProcessPool:
-        fail(f"a worker process died (killed, or out of memory): nothing written to {out_dir}", 1)
+        raise typer.Exit(exit_status(exc)) from None
+    except WorkerLostError as exc:
+        fail(f"{exc}: nothing written to {out_dir}", 1)
     seconds = time.perf_counter() - started
     out_dir.mkdir(parents=True, exist_ok=True)
     page = out_dir / "alpha-study.html"
@@ -258,6 +264,7 @@ def study_experiment_command(
         int, typer.Option(min=1, help="Objects to pick per cycle, at least.")
     ] = MIN_OBJECTS,
     seed: SeedOption = 0,
+    cluster: ClusterOption = "local",
     workers: WorkersOption = None,
     db: DbOption = None,
     store_runs: Annotated[
@@ -268,8 +275,10 @@ def study_experiment_command(
     ),
 ) -> None:
     """The experiment of thesis 5.3: online vs offline vs human-only, Figs. 5.9 and 5.10."""
+    from cokitting.cli.cluster import study_runner
     from cokitting.cli.console import err, out, print_wide, progress_bar
     from cokitting.report import experiment_report
+    from cokitting.simulation.cluster import WorkerLostError, exit_status
     from cokitting.simulation.experiment import VARIANTS
     from cokitting.simulation.experiment import experiment as run_experiment
 
@@ -279,23 +288,26 @@ def study_experiment_command(
     started = time.perf_counter()
     label = f"experiment: {cycles} cycles × {len(VARIANTS)} variants"
     try:
-        with progress_bar(label, transient=False) as progress:
+        with (
+            study_runner(cluster, workers, store=url) as runner,
+            progress_bar(label, transient=False) as progress,
+        ):
             result = run_experiment(
                 station,
                 cycles=cycles,
                 min_objects=objects,
                 seed=seed,
-                workers=workers,
+                runner=runner,
                 progress=progress,
                 store=url,
             )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         kept = "" if url is None else f"; {url} keeps every run as far as it went"
         err.print(f"interrupted{kept}")
-        raise typer.Exit(130) from None
-    except BrokenProcessPool:
+        raise typer.Exit(exit_status(exc)) from None
+    except WorkerLostError as exc:
         kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
-        fail(f"a worker process died (killed, or out of memory){kept}", status=1)
+        fail(f"a worker died (killed, or out of memory): {exc}{kept}", status=1)
     seconds = time.perf_counter() - started
     run_ids = {(r.cycle, r.variant): r.run_id for r in result.runs if r.run_id is not None}
     out_dir.mkdir(parents=True, exist_ok=True)

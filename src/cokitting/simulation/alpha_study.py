@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 from cokitting.execution import SolverPlanner, change_percent
 from cokitting.model import Instance, KitObject, Schedule
 from cokitting.scheduling import human_only_plan
-from cokitting.simulation.parallel import run_all
+from cokitting.simulation.cluster import TaskRunner, raise_if_stopped, run_all
 from cokitting.station import Station, StrainFunction
 
 #: alpha from 1.0 down to 0.1 in steps of 0.1, as in the thesis.
@@ -28,7 +28,7 @@ TABLE_KIT_SIZE = 8
 
 @dataclass(frozen=True)
 class KitTask:
-    """One kit to solve for every alpha (sent to a worker process)."""
+    """One kit to solve for every alpha (a task, sent to a worker)."""
 
     size: int
     kit: int
@@ -87,6 +87,7 @@ def solve_for_alphas(
     plans: list[tuple[float, Schedule]] = []
     hint: Schedule | None = None
     for alpha in alphas:
+        raise_if_stopped()
         instance = Instance(objects=objects, alpha=alpha, box_change_time=box_change_time)
         schedule = planner(instance, hint)
         plans.append((alpha, schedule))
@@ -98,7 +99,7 @@ def solve_for_alphas(
 
 
 def solve_kit(task: KitTask) -> list[AlphaPoint]:
-    """Every alpha of one kit (a worker process's unit of work)."""
+    """Every alpha of one kit (a worker's unit of work)."""
     kit = solve_for_alphas(task.objects, task.alphas, task.box_change_time, task.planner)
     assert kit.baseline.makespan is not None and kit.baseline.strain is not None
     points = []
@@ -184,12 +185,12 @@ def alpha_study(
     sizes: Sequence[int] = KIT_SIZES,
     alphas: Sequence[float] = ALPHAS,
     seed: int = 0,
-    workers: int | None = None,
+    runner: TaskRunner | None = None,
     planner: SolverPlanner | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> AlphaStudy:
-    """Run the study on ``station``: ``kits`` random kits per size, over ``workers`` cores;
-    ``progress(done, total)`` counts the kits solved."""
+    """Run the study on ``station``: ``kits`` random kits per size, each kit a task of
+    ``runner`` (default: in this process); ``progress(done, total)`` counts the kits solved."""
     planner = planner or SolverPlanner(station.simulation.solver, station.simulation.time_limit)
     objects = station.kit_objects(strain)
     tasks = []
@@ -205,12 +206,7 @@ def alpha_study(
                     planner=planner,
                 )
             )
-    results = run_all(
-        solve_kit,
-        tasks,
-        workers=workers,
-        progress=progress,
-    )
+    results = run_all(solve_kit, tasks, runner=runner, progress=progress)
     table_size = min(TABLE_KIT_SIZE, len(station.objects))
     [table_order] = station.random_orders(1, table_size, table_size, seed)
     table_kit = solve_for_alphas(

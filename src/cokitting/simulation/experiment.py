@@ -6,8 +6,9 @@ same kits with the same simulated worker (the same seed), so that the difference
 the scheduling alone. Besides the thesis's three, the variant ``online-expected`` re-plans
 online with the expected remaining time of the human's pick instead of 0 (chapter 6).
 
-With a database URL, each worker process writes its run into the store as it happens, so a
-run that fails or is interrupted keeps what it recorded, marked so.
+With a database URL, each worker writes its run into the store as it happens, so a run that
+fails or is interrupted keeps what it recorded, marked so. A run is written once: a run
+that a worker had begun when it died is not begun again elsewhere (it is marked failed).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from cokitting.execution import (
     RunMetrics,
     change_percent,
 )
-from cokitting.simulation.parallel import raise_if_stopped, run_all
+from cokitting.simulation.cluster import TaskRunner, WorkerLostError, raise_if_stopped, run_all
 from cokitting.simulation.run import SimulationResult, StationRun
 from cokitting.station import RandomKits, Station, StrainFunction
 from cokitting.store import ExperimentTag, RunConfig, RunKind, RunStatus, RunStore
@@ -86,12 +87,17 @@ class _StopPoints:
 
 
 def _simulate(task: CycleRun) -> ExperimentRun:
-    """One run, in a worker process: written to its stored run as it happens, if any."""
+    """One run, on a worker: written to its stored run as it happens, if any."""
     if task.store is None or task.run_id is None:
         result = task.run.run(_StopPoints())
         return ExperimentRun(task.cycle, task.variant, task.seed, task.config, result)
-    with RunStore(task.store) as store, store.writer(task.run_id).closing() as writer:
-        result = task.run.run(Fanout((writer, _StopPoints())))
+    with RunStore(task.store) as store:
+        if store.summary(task.run_id).status != RunStatus.QUEUED:
+            raise WorkerLostError(
+                f"run {task.run_id} ({task.label}) was under way on a worker that died"
+            )
+        with store.writer(task.run_id).closing() as writer:
+            result = task.run.run(Fanout((writer, _StopPoints())))
     return ExperimentRun(task.cycle, task.variant, task.seed, task.config, result, task.run_id)
 
 
@@ -179,18 +185,18 @@ def experiment(
     min_objects: int = MIN_OBJECTS,
     seed: int = 0,
     variants: Sequence[Variant] = VARIANTS,
-    workers: int | None = None,
+    runner: TaskRunner | None = None,
     progress: Callable[[int, int], None] | None = None,
     on_run: Callable[[ExperimentRun], None] | None = None,
     store: str | None = None,
 ) -> Experiment:
-    """Run every variant on every cycle over ``workers`` cores; ``on_run`` sees each run end,
-    ``progress(done, total)`` counts them.
+    """Run every variant on every cycle, each run a task of ``runner`` (default: in this
+    process); ``on_run`` sees each run end, ``progress(done, total)`` counts them.
 
     ``store``: a database URL. Each run is created there first (queued, linked to its
     cycle's human-only run), then written as it happens by its worker. If the experiment
     stops early, the runs under way keep what they recorded (interrupted or failed; failed
-    too if their worker process died), and the runs never started are removed.
+    too if their worker died), and the runs never started are removed.
     """
     strains = station.strains(strain)
     tasks = []
@@ -226,7 +232,7 @@ def experiment(
         runs = run_all(
             _simulate,
             tasks,
-            workers=workers,
+            runner=runner,
             progress=progress,
             on_result=(lambda _, run: on_run(run)) if on_run else None,
         )
