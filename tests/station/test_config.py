@@ -30,9 +30,10 @@ def test_the_default_station_is_modelled_on_the_thesis_set_up() -> None:
     heavy = [o for o in station.objects if 5 <= o.weight <= 6]
     assert len(heavy) >= 4
     assert all(o.weight < 5 for o in station.objects if o not in heavy)
-    not_for_robot = [o for o in station.objects if not o.robot_can_pick]
+    not_for_robot = [o for o in station.objects if not o.robot_picks]
     assert 3 <= len(not_for_robot) <= 8
-    assert all(o.note for o in not_for_robot)
+    # why: its gripper (the object's note) or its reach (the slot's)
+    assert all(o.note or (o.slot and station.rack.slot(o.slot).note) for o in not_for_robot)
     assert all(0 < o.x <= station.rack.length for o in station.objects)
     assert station.alpha == 0.8
     assert station.kits.random is not None
@@ -92,13 +93,38 @@ ROW = 'id: "3", x: 0.10, height: 90, weight: 1.1, size: "8x8x11", human_duration
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
-        (ROW, ROW.replace("3.4", "-3.4"), "line 35: objects[2] (id '3').human_duration"),
+        (ROW, ROW.replace("3.4", "-3.4"), "line 75: objects[2] (id '3').human_duration"),
         (ROW, ROW.replace("weight: 1.1", "weight: heavy"), "objects[2] (id '3').weight"),
-        (ROW + " robot_duration: 10.5", ROW, "objects[2] (id '3'): robot_duration is required"),
-        ("alpha: 0.8", "alpha: 1.8", "line 21: alpha: Input should be less than or equal to 1"),
+        ("alpha: 0.8", "alpha: 1.8", "line 61: alpha: Input should be less than or equal to 1"),
         ("  hand: right", "  hand: both", "worker.hand"),
         ("  hand: right", "  hand: right\n  colour: red", "worker.colour: unknown field"),
-        ("x: 0.10, height: 90", "x: 1.90, height: 90", "objects[2] (id '3').x: 1.9 is beyond"),
+        ('id: "3", x: 0.10', 'id: "3", x: 1.90', "objects[2] (id '3').x: 1.9 is beyond"),
+        ("A1-90, rack: A, x: 0.10", "A1-90, rack: A, x: 1.90", "rack.slots[2] (id 'A1-90').x: 1.9"),
+        ("10.5, slot: A1-90}", "10.5, slot: Z9}", "objects[2] (id '3').slot: no slot 'Z9'"),
+        ("10.5, slot: A1-90}", "10.5, slot: A1-60}", "objects[2] (id '3').slot: 'A1-60' already"),
+        ("10.5, slot: A1-90}", "10.5}", "objects[2] (id '3').slot: the rack has slots"),
+        (
+            '"8x8x11", human_duration: 3.4, robot_duration: 10.5',
+            '"7x7x7", human_duration: 3.4, robot_duration: 10.5',
+            "objects[2] (id '3').size: '7x7x7' fits no slot of the rack",
+        ),
+        (
+            '"8x8x11", human_duration: 3.4, robot_duration: 10.5',
+            '"14x14x5", human_duration: 3.4, robot_duration: 10.5',
+            "objects[2] (id '3').slot: 'A1-90' holds 9x9x14, 8x8x11, not '14x14x5'",
+        ),
+        (
+            "sizes: [9x9x14, 8x8x11], robot_reach: false",
+            "sizes: [2x2x2], robot_reach: false",
+            "rack.slots[0] (id 'A1-30'): no object fits it (it holds 2x2x2)",
+        ),
+        (
+            "human_duration: 4.8, slot: A1-30",
+            "human_duration: 4.8, robot_duration: 9.0, slot: A1-30",
+            "objects[0] (id '1').robot_duration: the robot cannot pick it at slot 'A1-30'",
+        ),
+        ("id: A1-60, rack: A", "id: A1-30, rack: A", "rack.slots[1] (id 'A1-30'): duplicate id"),
+        ('id: "3", x: 0.10, height: 90', 'id: "3", x: 0.10, height: 60', "height: 60 is not its"),
         ('id: "4"', 'id: "3"', "duplicate id '3'"),
         ("human: {distribution: lognormal", "human: {distribution: gamma", "simulation.human"),
         ("max_objects: 9}", "max_objects: 40}", "kits.random.max_objects: 40 is more than"),
@@ -155,5 +181,6 @@ def test_strains_come_from_the_workers_ergonomic_function() -> None:
 def test_a_worker_or_object_the_ergonomic_function_cannot_score_is_refused(
     old: str, new: str, message: str
 ) -> None:
+    # every occurrence: an object's height is its slot's
     with pytest.raises(StationError, match=re.escape(message)):
-        parse_station(default_station_text().replace(old, new, 1), "station.yaml")
+        parse_station(default_station_text().replace(old, new), "station.yaml")

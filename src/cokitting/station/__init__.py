@@ -18,6 +18,7 @@ from cokitting.station.loading import (
     default_station_text,
     load_station,
     parse_station,
+    station_text,
 )
 
 __all__ = [
@@ -36,4 +37,5 @@ __all__ = [
     "default_station_text",
     "load_station",
     "parse_station",
+    "station_text",
 ]

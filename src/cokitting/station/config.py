@@ -8,7 +8,7 @@ worker for it), the kit orders, the executor's settings and the simulated agents
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal, Self
 
 import numpy as np
@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from cokitting.ergonomics import ergonomic_function
 from cokitting.execution import Distribution, DurationModel, HumanRemaining, Kit, Mode, Settings
 from cokitting.model import KitObject, ObjectId
+from cokitting.station.slots import Slot, SlotTimes, moved_durations, place_objects, slot_problems
 
 #: ``strain(worker_height_cm, object_height_cm, load_kg)``: the REBA score of one pick.
 StrainFunction = Callable[[float, float, float], float]
@@ -56,7 +57,12 @@ class Duration(BaseModel):
 
 
 class RackObject(BaseModel):
-    """One object on the rack. Positions in metres, heights in cm, weights in kg, times in s."""
+    """One object on the rack. Positions in metres, heights in cm, weights in kg, times in s.
+
+    On a rack with slots the object names its ``slot``, which gives its x and height and,
+    unless the file gives them, its durations; ``robot_can_pick`` then says whether the
+    robot's gripper holds it, and the slot whether the robot reaches it (see `slots`).
+    """
 
     model_config = _FROZEN
 
@@ -69,6 +75,7 @@ class RackObject(BaseModel):
     robot_duration: float | None = Field(default=None, gt=0)
     robot_can_pick: bool = True
     strain: float | None = Field(default=None, ge=0)  # a measured score; else the function's
+    slot: str | None = None  # where it sits, on a rack with slots
     note: str = ""
 
     @field_validator("x", "height", "weight", "human_duration", "robot_duration", "strain")
@@ -78,15 +85,27 @@ class RackObject(BaseModel):
 
     @model_validator(mode="after")
     def _robot_duration_when_pickable(self) -> Self:
-        if self.robot_can_pick and self.robot_duration is None:
+        if self.robot_can_pick and self.robot_duration is None and self.slot is None:
             raise ValueError("robot_duration is required when robot_can_pick is true")
         return self
 
+    @property
+    def robot_picks(self) -> bool:
+        """Whether the robot can pick it where it sits (its gripper holds it, it reaches it)."""
+        return self.robot_can_pick and self.robot_duration is not None
+
 
 class Rack(BaseModel):
+    """The rack: its length and, optionally, its slots and how pick times depend on them."""
+
     model_config = _FROZEN
 
     length: float = Field(gt=0)  # metres, from the box end (x = 0) to the robot's end
+    slots: tuple[Slot, ...] = ()
+    pick_times: SlotTimes = SlotTimes()
+
+    def slot(self, slot_id: str) -> Slot:
+        return next(s for s in self.slots if s.id == slot_id)
 
 
 class Worker(BaseModel):
@@ -172,6 +191,12 @@ class Station(BaseModel):
     kits: Kits
     simulation: SimulationConfig = SimulationConfig()
 
+    @model_validator(mode="before")
+    @classmethod
+    def _place_in_slots(cls, data: Any) -> Any:
+        """Objects that name a slot sit there: its x and height, their durations there."""
+        return place_objects(data)
+
     @model_validator(mode="after")
     def _consistent(self) -> Self:
         seen: set[str] = set()
@@ -184,6 +209,7 @@ class Station(BaseModel):
                     f"objects[{k}] (id {obj.id!r}).x: {obj.x:g} is beyond the rack's "
                     f"length {self.rack.length:g}"
                 )
+        self._check_slots()
         if self.kits.orders is not None:
             for k, order in enumerate(self.kits.orders):
                 if not order:
@@ -199,6 +225,70 @@ class Station(BaseModel):
                 f"{len(self.objects)} objects on the rack"
             )
         return self
+
+    def _check_slots(self) -> None:
+        if not self.rack.slots:
+            for k, obj in enumerate(self.objects):
+                if obj.slot is not None:
+                    raise ValueError(f"objects[{k}] (id {obj.id!r}).slot: the rack lists no slots")
+            return
+        placed = {o.id: (k, o.slot, o.size) for k, o in enumerate(self.objects)}
+        problems = slot_problems(self.rack.slots, placed, self.rack.length)
+        if problems:
+            raise ValueError(problems[0])
+        for k, obj in enumerate(self.objects):
+            assert obj.slot is not None
+            slot, where = self.rack.slot(obj.slot), f"objects[{k}] (id {obj.id!r})"
+            for field in ("x", "height"):
+                if getattr(obj, field) != getattr(slot, field):
+                    raise ValueError(
+                        f"{where}.{field}: {getattr(obj, field):g} is not its slot "
+                        f"{slot.id!r}'s {getattr(slot, field):g} (leave it out: the slot gives it)"
+                    )
+            if obj.robot_duration is not None and not (slot.robot_reach and obj.robot_can_pick):
+                raise ValueError(
+                    f"{where}.robot_duration: the robot cannot pick it at slot {slot.id!r}"
+                )
+
+    def with_layout(self, layout: Mapping[str, str]) -> Station:
+        """The station with objects moved to other slots (``layout``: object id -> slot id;
+        objects not named stay): their x and height there, durations moved with them."""
+        slots = {s.id: s for s in self.rack.slots}
+        moved = []
+        for obj in self.objects:
+            target = layout.get(obj.id, obj.slot)
+            if target == obj.slot or obj.slot is None or target is None:
+                moved.append(obj)
+                continue
+            human, robot = moved_durations(
+                weight=obj.weight,
+                human_duration=obj.human_duration,
+                robot_duration=obj.robot_duration,
+                robot_can_pick=obj.robot_can_pick,
+                source=slots[obj.slot],
+                target=slots[target],
+                times=self.rack.pick_times,
+                length=self.rack.length,
+            )
+            moved.append(
+                obj.model_copy(
+                    update={
+                        "slot": target,
+                        "x": slots[target].x,
+                        "height": slots[target].height,
+                        "human_duration": human,
+                        "robot_duration": robot,
+                    }
+                )
+            )
+        return Station.model_validate(
+            {**self.model_dump(), "objects": [o.model_dump() for o in moved]}
+        )
+
+    @property
+    def layout(self) -> dict[str, str]:
+        """Where each object sits: object id -> slot id (empty on a rack without slots)."""
+        return {o.id: o.slot for o in self.objects if o.slot is not None}
 
     # ---- what the executor and the scheduler need --------------------------------------
 
@@ -241,9 +331,9 @@ class Station(BaseModel):
                 id=o.id,
                 x=o.x,
                 human_duration=o.human_duration,
-                robot_duration=o.robot_duration if o.robot_can_pick else None,
+                robot_duration=o.robot_duration if o.robot_picks else None,
                 strain=strains[o.id],
-                robot_can_pick=o.robot_can_pick,
+                robot_can_pick=o.robot_picks,
             )
             for o in self.objects
         }

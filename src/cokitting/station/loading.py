@@ -83,6 +83,16 @@ def load_station(path: Path | str | None = None) -> Station:
     return parse_station(text, str(path))
 
 
+def station_text(station: Station, comment: str = "") -> str:
+    """The station as a station file (YAML) the commands read back to the same station;
+    ``comment`` heads it as YAML comments."""
+    head = "".join(f"# {line}\n".replace("# \n", "#\n") for line in comment.splitlines())
+    body = yaml.safe_dump(
+        station.model_dump(mode="json"), sort_keys=False, allow_unicode=True, width=100
+    )
+    return head + body
+
+
 def default_station_text() -> str:
     return (resources.files("cokitting") / "data" / "stations" / DEFAULT_STATION).read_text(
         encoding="utf-8"
