@@ -11,6 +11,7 @@ from cokitting.model import Agent, Instance, Schedule
 from cokitting.simulation.cluster import TaskRunner
 from cokitting.simulation.experiment import VARIANTS, Experiment, cycle_orders, experiment
 from cokitting.station import Duration, default_station
+from cokitting.station.profiles import HumanProfile
 from cokitting.store import ExperimentTag, RunStatus, RunStore
 
 
@@ -114,7 +115,7 @@ def test_with_no_variability_offline_kits_take_what_their_first_plans_said() -> 
     exact = station.model_copy(
         update={
             "simulation": station.simulation.model_copy(
-                update={"human": fixed, "box_change": fixed}
+                update={"human": HumanProfile(distribution=Distribution.FIXED), "box_change": fixed}
             )
         }
     )
@@ -127,12 +128,7 @@ def test_with_no_variability_offline_kits_take_what_their_first_plans_said() -> 
 
 
 def every_index(result: Experiment) -> list[tuple[object, ...]]:
-    """Every index of every kit of every run, and what was picked by whom and when."""
-    return [
-        (run.cycle, run.variant, kit, run.result.end, run.result.kits)
-        for run in result.runs
-        for kit in run.result.metrics.kits
-    ]
+    return [run.outcome for run in result.runs]
 
 
 @pytest.mark.slow

@@ -93,9 +93,9 @@ ROW = 'id: "3", x: 0.10, height: 90, weight: 1.1, size: "8x8x11", human_duration
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
-        (ROW, ROW.replace("3.4", "-3.4"), "line 75: objects[2] (id '3').human_duration"),
+        (ROW, ROW.replace("3.4", "-3.4"), "line 80: objects[2] (id '3').human_duration"),
         (ROW, ROW.replace("weight: 1.1", "weight: heavy"), "objects[2] (id '3').weight"),
-        ("alpha: 0.8", "alpha: 1.8", "line 61: alpha: Input should be less than or equal to 1"),
+        ("alpha: 0.8", "alpha: 1.8", "line 62: alpha: Input should be less than or equal to 1"),
         ("  hand: right", "  hand: both", "worker.hand"),
         ("  hand: right", "  hand: right\n  colour: red", "worker.colour: unknown field"),
         ('id: "3", x: 0.10', 'id: "3", x: 1.90', "objects[2] (id '3').x: 1.9 is beyond"),
@@ -126,7 +126,8 @@ ROW = 'id: "3", x: 0.10, height: 90, weight: 1.1, size: "8x8x11", human_duration
         ("id: A1-60, rack: A", "id: A1-30, rack: A", "rack.slots[1] (id 'A1-30'): duplicate id"),
         ('id: "3", x: 0.10, height: 90', 'id: "3", x: 0.10, height: 60', "height: 60 is not its"),
         ('id: "4"', 'id: "3"', "duplicate id '3'"),
-        ("human: {distribution: lognormal", "human: {distribution: gamma", "simulation.human"),
+        ("human: {profile: nominal", "human: {profile: nominl", "simulation.human.profile"),
+        ("distribution: lognormal, cv: 0.25}", "distribution: gamma}", "simulation.human"),
         ("max_objects: 9}", "max_objects: 40}", "kits.random.max_objects: 40 is more than"),
         ("min_objects: 6", "min_objects: 12", "min_objects must not exceed max_objects"),
         (

@@ -20,6 +20,7 @@ from cokitting.execution import (
 from cokitting.model import Instance, KitObject, Schedule
 from cokitting.scheduling import solve
 from cokitting.simulation.agents import SimulatedHuman, SimulatedRobot
+from cokitting.simulation.cluster import ClusterKind, ClusterSpec, open_runner
 from cokitting.simulation.experiment import experiment
 from cokitting.simulation.run import SimulationResult, simulate
 from cokitting.simulation.simulator import SimulatedCell
@@ -196,7 +197,11 @@ def test_a_block_that_raises_fails_its_run_with_the_reason(tmp_path: Path) -> No
 
 
 def test_postgresql_takes_the_runs_of_parallel_workers(postgres_url: str) -> None:
-    result = experiment(default_station(), cycles=1, min_objects=14, workers=2, store=postgres_url)
+    spec = ClusterSpec(ClusterKind.LOCAL, workers=2)
+    with open_runner(spec) as runner:
+        result = experiment(
+            default_station(), cycles=1, min_objects=14, runner=runner, store=postgres_url
+        )
     with RunStore(postgres_url) as store:
         stored = {r.id: r for r in store.runs()}
         for run in result.runs:
@@ -222,3 +227,40 @@ def test_postgresql_keeps_long_names_and_large_seeds(postgres_url: str) -> None:
     assert stored.summary.seed == 2**40
     assert stored.summary.station == "s" * 300
     assert [p.object for p in stored.picks] == [long_id]
+
+
+def test_a_workers_picks_are_queried_by_worker_and_station_in_the_order_recorded(
+    tmp_path: Path,
+) -> None:
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    ids = {}
+    for worker, station in (
+        ("anna", "test"),
+        ("bruno", "test"),
+        ("anna", "other"),
+        ("anna", "test"),
+    ):
+        writer = store.begin(
+            kind=RunKind.SIMULATION,
+            mode=Mode.ONLINE,
+            station=station,
+            config=RunConfig(seed=4),
+            worker=worker,
+        )
+        with writer.closing():
+            simulate(KITS[:1], settings(), cell(), recorder=writer)
+        ids.setdefault((worker, station), []).append(writer.run_id)
+    picks = store.worker_picks("anna", "test")
+    anna = ids[("anna", "test")]
+    assert sorted(set(picks.runs)) == anna and list(picks.runs) == sorted(picks.runs)
+    first = store.load(anna[0]).picks
+    assert len(picks) == 2 * len(first)
+    assert list(picks.objects[: len(first)]) == [p.object for p in first]
+    assert list(picks.agents[: len(first)]) == [p.agent for p in first]
+    assert list(picks.nominals[: len(first)]) == [p.nominal_duration for p in first]
+    before = store.worker_picks("anna", "test", before_run=anna[1])
+    assert set(before.runs) == {anna[0]}
+    assert len(store.worker_picks("carla", "test")) == 0
+    assert store.workers() == ["anna", "bruno"]
+    assert store.workers("other") == ["anna"]
+    assert store.summary(anna[0]).worker == "anna"

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import TYPE_CHECKING
+
+import typer
 
 from cokitting.cli.app import fail
 
@@ -34,3 +37,28 @@ def study_runner(
             yield runner
     except ClusterError as exc:
         fail(str(exc))
+
+
+@contextmanager
+def study_stops(url: str | None = None, *, unwritten: Path | None = None) -> Iterator[None]:
+    """A study stopped: Ctrl-C or SIGTERM ends it with 130 or 143, a worker that died with 1.
+    The store (at ``url``) keeps every run as far as it went, the runs under way marked so;
+    a study that records no runs says that nothing was written to ``unwritten``."""
+    from cokitting.cli.console import err
+    from cokitting.simulation.cluster import WorkerLostError, exit_status
+
+    try:
+        yield
+    except KeyboardInterrupt as exc:
+        if unwritten is not None:
+            kept = f": nothing written to {unwritten}"
+        else:
+            kept = "" if url is None else f"; {url} keeps every run as far as it went"
+        err.print(f"interrupted{kept}")
+        raise typer.Exit(exit_status(exc)) from None
+    except WorkerLostError as exc:
+        if unwritten is not None:
+            kept = f": nothing written to {unwritten}"
+        else:
+            kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
+        fail(f"a worker died (killed, or out of memory): {exc}{kept}", status=1)
