@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import sqlite3
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import pytest
+from sqlalchemy.exc import IntegrityError
 
 from cokitting.cell.clock import ManualTime
 from cokitting.cell.coordinator import Coordinator
@@ -32,8 +34,13 @@ from cokitting.execution import (
     MemoryRecorder,
     Mode,
     PlanDurations,
+    RobotDone,
     RobotMoved,
+    RobotPickLost,
+    RobotStarted,
+    RobotUnavailable,
     SolverPlanner,
+    WorkerChose,
     crosses,
     run_violations,
 )
@@ -42,15 +49,23 @@ from cokitting.report import run_report
 from cokitting.scheduling import solve
 from cokitting.station import Station, parse_station
 from cokitting.store import (
+    LEASE_SECONDS,
+    RENEW_SECONDS,
     CellEvent,
+    CoordinatorResumedNote,
+    FaultNote,
     InterlockHoldNote,
+    LeaseHeldError,
+    Owner,
     PressIgnoredNote,
     PressResult,
     PressSource,
     RobotJobNote,
+    RobotPickResolvedNote,
     RunKind,
     RunStatus,
     RunStore,
+    RunWriter,
     StoredRun,
 )
 
@@ -58,7 +73,7 @@ PLANNER = SolverPlanner("cpsat", 2.0)
 
 
 def setup_of(station: Station, mode: Mode = Mode.ONLINE, **kwargs: Any) -> CellSetup:
-    return cell_setup(station, mode, press_guard=0.0, **kwargs)
+    return cell_setup(station, mode, press_guard=0.0, autostart=True, **kwargs)
 
 
 def solve_first(setup: CellSetup) -> Schedule:
@@ -300,7 +315,7 @@ def test_presses_that_confirm_nothing_are_ignored(
 def test_a_second_press_right_after_an_instruction_is_a_bounce(
     run: Any, station: Station, store: RunStore
 ) -> None:
-    setup = cell_setup(station, Mode.ONLINE, press_guard=60.0)
+    setup = cell_setup(station, Mode.ONLINE, press_guard=60.0, autostart=True)
 
     async def scenario() -> None:
         async with fake_cell(setup, store) as cell:
@@ -785,3 +800,429 @@ def test_a_live_run_learns_the_worker_and_a_resumed_one_rebuilds_what_it_knew(
     assert resumed == at_stop
     summary = store.summary(store.runs()[0].id)
     assert (summary.worker, summary.config.durations) == ("worker", PlanDurations.LEARNED)
+
+
+# ---- the live cell under real conditions, on the fake link ------------------------------
+
+
+def test_the_first_kit_starts_when_the_worker_presses_start(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = cell_setup(station, Mode.ONLINE, press_guard=0.0, kits=1)
+
+    async def scenario() -> int:
+        async with fake_cell(setup, store) as cell:
+            view = cell.view
+            assert view.instruction == Instruction.START and view.token is not None
+            assert view.kit == 0 and cell.link.sent == []  # nothing happens before START
+            await cell.wait(30.0)  # nobody at the screen yet
+            assert cell.link.sent == []
+            assert await cell.confirm() == PressResult.ACCEPTED
+            assert cell.view.instruction == Instruction.BOX and cell.view.kit == 1
+            return cell.coordinator.run_id or 0
+
+    stored = store.load(run(scenario()))
+    assert [k.time for k in stored.kit_starts] == [pytest.approx(30.0)]  # from the press
+    assert stored.summary.seed == 0  # a live run records its seed
+
+
+def test_a_second_coordinator_refuses_a_driven_run_and_takes_it_over_once_its_lease_ran_out(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = setup_of(station)
+
+    async def scenario() -> None:
+        hung = ManualTime()  # the first coordinator's clock, which will stand still
+        async with fake_cell(setup, store, time=hung) as first:
+            await first.confirm()
+            run_id = first.coordinator.run_id or 0
+            later = ManualTime(hung.time() + 1.0)
+            second = Coordinator(
+                setup,
+                FakeRobotLink(),
+                store,
+                PLANNER,
+                resume=run_id,
+                time_source=later,
+                owner=Owner.this_process("second"),
+            )
+            with pytest.raises(LeaseHeldError, match="driven by cokit cell on"):
+                await second.start()
+            assert store.summary(run_id).status == RunStatus.RUNNING  # untouched
+            later.advance(LEASE_SECONDS + 1.0)  # the first one has not renewed its lease
+            await second.start()
+            await second.settled()
+            assert second.run_id == run_id
+            assert second.worker_views.value.instruction == Instruction.PICK
+            first.time.advance(RENEW_SECONDS)  # the first one wakes up and renews
+            await first.coordinator.settled()
+            view = first.view
+            assert view.instruction == Instruction.FAULT
+            assert (
+                view.message == "Stop: another coordinator took this run over. Call the supervisor."
+            )
+            assert store.summary(run_id).status == RunStatus.RUNNING  # the second drives it
+            await second.close()
+        notes = store.load(run_id).notes
+        resumed = [n for n in notes if isinstance(n, CoordinatorResumedNote)]
+        assert [n.taken_from.split(" on ")[0] for n in resumed] == ["cokit cell"]
+        assert CellEvent.FAULT not in [n.kind for n in notes]  # the first one wrote nothing
+
+    run(scenario())
+
+
+def test_a_database_error_is_a_plain_sentence_on_the_screen(
+    run: Any, station: Station, store: RunStore, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    real = RunWriter.record_all
+
+    def breaks_on_a_pick(writer: RunWriter, entries: Any) -> None:
+        entries = list(entries)
+        if any(isinstance(e, ExecutedPick) for e in entries):
+            error = sqlite3.IntegrityError("UNIQUE constraint failed: picks.id")
+            raise IntegrityError("INSERT INTO picks (run_id, kit) VALUES (?, ?)", {}, error)
+        real(writer, entries)
+
+    async def scenario() -> FakeCell:
+        async with fake_cell(setup_of(station), store) as cell:
+            monkeypatch.setattr(RunWriter, "record_all", breaks_on_a_pick)
+            await cell.confirm()  # the box change
+            await cell.confirm()  # the first pick: its record fails
+            monkeypatch.setattr(RunWriter, "record_all", real)
+            return cell
+
+    cell = run(scenario())
+    view = cell.view
+    assert view.instruction == Instruction.FAULT
+    assert (
+        view.message == "Stop: the run store could not record what happened. Call the supervisor."
+    )
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FAILED
+    assert "IntegrityError" in stored.summary.note  # the detail, in the store
+    [fault] = [n for n in stored.notes if isinstance(n, FaultNote)]
+    assert "INSERT INTO picks" in fault.detail and "INSERT" not in fault.reason
+    said = " ".join(cell.coordinator.supervisor_view().events)
+    assert "UNIQUE constraint failed" in said  # and for the supervisor
+
+
+async def until_robot_picking(cell: FakeCell) -> RobotTask:
+    """Play the worker until the robot's controller has taken a pick."""
+    await play(cell, until=lambda c: c.link.pending is not None and c.link.pending[0] in c.accepted)
+    robot = cell.coordinator.snapshot().robot
+    assert robot is not None and robot.accepted and robot.job is not None
+    return robot
+
+
+@pytest.mark.parametrize("placed", [True, False])
+def test_a_pick_the_restarted_controller_forgot_is_the_supervisors_to_resolve(
+    run: Any, station: Station, store: RunStore, placed: bool
+) -> None:
+    setup = setup_of(station)
+
+    async def scenario() -> tuple[int, RobotTask]:
+        time = ManualTime()
+        async with fake_cell(setup, store, time=time) as cell:
+            robot = await until_robot_picking(cell)
+            sent = list(cell.link.sent)
+            cell.link.restart()  # mid-pick: the controller forgot the pick
+            await cell.coordinator.settled()
+            question = cell.coordinator.supervisor_view().question
+            assert question is not None and question.required
+            assert (question.job, question.object) == (robot.job, robot.object)
+            assert cell.link.sent == sent  # never sent a second time
+            await cell.wait(5.0)
+            assert cell.link.sent == sent and cell.coordinator.snapshot().robot == robot
+            run_id = cell.coordinator.run_id or 0
+        # the coordinator restarts before the supervisor answered: the question is back
+        async with fake_cell(setup, store, resume=run_id, time=time) as again:
+            question = again.coordinator.supervisor_view().question
+            assert question is not None and question.object == robot.object
+            assert again.link.adopted == []  # nothing to take over: the robot forgot it
+            assert "no robot pick" in await again.coordinator.resolve(question.job + 1, placed)
+            assert await again.coordinator.resolve(question.job, placed) == ""
+            await again.coordinator.settled()
+            assert again.coordinator.supervisor_view().question is None
+            await play(again)
+            return run_id, robot
+
+    run_id, robot = run(scenario())
+    stored = store.load(run_id)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    [resolved] = [n for n in stored.notes if isinstance(n, RobotPickResolvedNote)]
+    assert (resolved.job, resolved.object, resolved.placed) == (robot.job, robot.object, placed)
+    fed = [type(r.event) for r in stored.inputs]
+    assert (RobotDone if placed else RobotPickLost) in fed
+    picks = [p for p in stored.picks if p.object == robot.object and p.kit == robot.kit]
+    assert len(picks) == 1  # in the box once: by the robot's pick, or picked again
+    if placed:
+        assert picks[0].agent == Agent.ROBOT
+    else:
+        assert Cause.ROBOT_PICK_LOST in {p.cause for p in stored.plans}
+
+
+def test_a_robot_never_reached_is_planned_without_and_taken_back_when_it_comes(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = setup_of(station, kits=1)
+
+    async def scenario() -> FakeCell:
+        link = FakeRobotLink(reachable=False)
+        async with fake_cell(setup, store, link=link) as cell:
+            robot = cell.coordinator.snapshot().robot
+            assert robot is not None and robot.job is None and link.sent == []
+            assert cell.view.robot.state == RobotActivity.OFFLINE
+            await cell.confirm()  # the box change
+            view = cell.view
+            if view.instruction == Instruction.WAIT:  # nothing was sent: not "picking"
+                assert f"the robot is to pick {robot.object}" in view.message
+            await cell.wait(setup.robot_timeout)
+            snapshot = cell.coordinator.snapshot()
+            assert not snapshot.robot_available and snapshot.robot is None  # given back
+            assert cell.view.instruction == Instruction.PICK
+            assert cell.view.message.endswith("Its picks are planned for you meanwhile.")
+            await cell.wait(0.1)
+            assert await cell.confirm() == PressResult.ACCEPTED  # the worker goes on alone
+            link.reconnect()  # the robot is back
+            await cell.coordinator.settled()
+            assert cell.coordinator.snapshot().robot_available
+            await play(cell)
+            return cell
+
+    cell = run(scenario())
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    causes = [p.cause for p in stored.plans]
+    assert Cause.ROBOT_UNAVAILABLE in causes and Cause.ROBOT_AVAILABLE in causes
+    unavailable = next(p for p in stored.plans if p.cause == Cause.ROBOT_UNAVAILABLE)
+    assert all(p.agent == Agent.HUMAN for p in unavailable.schedule.picks)
+    assert [type(r.event) for r in stored.inputs].count(RobotUnavailable) == 1
+    robot = [p for p in stored.picks if p.agent == Agent.ROBOT]
+    assert len(robot) == len(cell.link.sent)  # each robot pick recorded was sent
+
+
+def test_a_robot_pick_starts_when_its_controller_takes_it(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    async def scenario() -> int:
+        async with fake_cell(setup_of(station, kits=1), store) as cell:
+            decided = cell.coordinator.snapshot().robot
+            assert decided is not None and cell.link.pending is not None
+            await cell.wait(0.25)
+            cell.link.accept()  # a quarter of a second after it was sent
+            await cell.coordinator.settled()
+            cell.accepted.add(cell.link.pending[0])
+            await play(cell)
+            return cell.coordinator.run_id or 0
+
+    stored = store.load(run(scenario()))
+    first = next(p for p in stored.picks if p.agent == Agent.ROBOT)
+    started = next(r for r in stored.inputs if isinstance(r.event, RobotStarted))
+    assert first.start == pytest.approx(started.time) and first.start == pytest.approx(0.25)
+
+
+def test_a_robot_offline_mid_pick_leaves_its_pick_to_the_supervisor(
+    run: Any, station: Station, store: RunStore
+) -> None:
+    setup = setup_of(station, kits=1)
+
+    async def scenario() -> int:
+        async with fake_cell(setup, store) as cell:
+            robot = await until_robot_picking(cell)
+            cell.link.drop("cable pulled")
+            await cell.coordinator.settled()
+            assert cell.coordinator.supervisor_view().question is None  # it may come back
+            await cell.wait(setup.robot_timeout)
+            question = cell.coordinator.supervisor_view().question
+            assert question is not None and not question.required
+            assert cell.coordinator.snapshot().robot == robot  # still the robot's
+            while cell.view.token is not None:  # the worker does what is left to them
+                await cell.wait(0.1)
+                assert await cell.confirm() == PressResult.ACCEPTED
+            assert await cell.coordinator.resolve(question.job, placed=True) == ""
+            await cell.coordinator.settled()
+            while cell.view.token is not None:
+                await cell.wait(0.1)
+                await cell.confirm()
+            assert cell.coordinator.finished.is_set()
+            return cell.coordinator.run_id or 0
+
+    stored = store.load(run(scenario()))
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+
+
+@pytest.mark.parametrize("holds", [True, False])
+def test_a_robot_pick_does_not_reach_the_box_before_it_is_changed(
+    run: Any, store: RunStore, holds: bool
+) -> None:
+    """The robot's first pick goes during the box change: held above the box until the box
+    is changed (a controller of version 2), or not sent until then (version 1)."""
+    station = parse_station(WAIT_STATION)  # 9 is the robot's during the box change
+
+    async def scenario() -> FakeCell:
+        link = FakeRobotLink(holds=holds)
+        async with fake_cell(setup_of(station), store, link=link) as cell:
+            assert cell.view.instruction == Instruction.BOX
+            if holds:
+                assert link.sent == [(1, "9")] and link.placed == []  # on its way, to wait
+                link.accept()
+                link.hold()
+            else:
+                assert link.sent == []
+            await cell.coordinator.settled()
+            await cell.wait(0.5)
+            assert await cell.confirm() == PressResult.ACCEPTED  # the box is changed
+            assert link.placed == [1] if holds else link.sent == [(1, "9")]
+            return cell
+
+    cell = run(scenario())
+    notes = store.load(cell.coordinator.run_id or 0).notes
+    kinds = [n.kind for n in notes]
+    assert (CellEvent.ROBOT_HOLDING in kinds) == holds
+    assert (CellEvent.BOX_HOLD in kinds) == (not holds)
+
+
+# ---- restarts and the box, against the simulated controller over real sockets ----------
+
+
+def test_a_controller_restarted_mid_pick_over_sockets_is_resolved_by_the_supervisor(
+    run: Any, station: Station, fast_timing: DriverTiming, tmp_path: Path
+) -> None:
+    setup = setup_of(station, kits=1)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+
+    async def scenario() -> tuple[int, str, RobotSimulator]:
+        sim = RobotSimulator(reachable(station), 1.6, time_scale=2.0, status_period=0.02)
+        address = await sim.start()
+        async with live_cell(setup, station, store, fast_timing, simulator=(sim, address)) as cell:
+            worker = asyncio.create_task(work(cell))
+            while sim.state != RobotState.PICKING:
+                await asyncio.sleep(0.01)
+            job, object_id = sim.job, sim.object
+            await sim.close()  # the controller restarts mid-pick
+            sim = RobotSimulator(reachable(station), 1.6, time_scale=0.5, status_period=0.02)
+            await sim.start(*address)
+            while (question := cell.coordinator.supervisor_view().question) is None:
+                await asyncio.sleep(0.01)
+            assert (question.job, question.object, question.required) == (job, object_id, True)
+            await asyncio.sleep(0.3)
+            assert sim.picks_started == 0  # nothing sent while the question is open
+            assert await cell.coordinator.resolve(job, placed=False) == ""
+            await worker
+            run_id = cell.coordinator.run_id or 0
+        await sim.close()
+        return run_id, object_id, sim
+
+    run_id, object_id, sim = run(scenario())
+    stored = store.load(run_id)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    assert [p.object for p in stored.picks].count(object_id) == 1  # picked again, once
+    robot = [p for p in stored.picks if p.agent == Agent.ROBOT]
+    assert sim.picks_started == len(robot)  # the restarted controller made only these
+
+
+def test_at_speed_8_the_robot_waits_above_the_box_until_it_is_changed(
+    run: Any, fast_timing: DriverTiming, tmp_path: Path
+) -> None:
+    station = parse_station(WAIT_STATION)  # the robot's 9 is sent during the box change
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+
+    async def scenario() -> tuple[Cell, float]:
+        async with live_cell(setup_of(station), station, store, fast_timing, speed=8.0) as cell:
+            await work(cell, delay=0.6)  # 9 takes 1.5 s / 8: it is at the box long before
+            return cell, cell.coordinator.clock.epoch
+
+    cell, epoch = run(scenario())
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FINISHED
+    [kit] = stored.kits
+    [job] = cell.simulator.held  # the pick of 9 waited above the box
+    assert cell.simulator.placed_at[job] >= epoch + kit.box_change_end
+    assert CellEvent.ROBOT_HOLDING in [n.kind for n in stored.notes]
+
+
+def test_a_controller_of_version_1_gets_no_pick_before_the_box_is_changed(
+    run: Any, fast_timing: DriverTiming, tmp_path: Path
+) -> None:
+    station = parse_station(WAIT_STATION)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+
+    async def scenario() -> tuple[Cell, float]:
+        sim = RobotSimulator(
+            reachable(station), 1.6, time_scale=1 / 8, status_period=0.02, versions=(1,)
+        )
+        started = (sim, await sim.start())
+        async with live_cell(
+            setup_of(station), station, store, fast_timing, simulator=started
+        ) as cell:
+            await work(cell, delay=0.6)
+            epoch = cell.coordinator.clock.epoch
+        await sim.close()
+        return cell, epoch
+
+    cell, epoch = run(scenario())
+    stored = store.load(cell.coordinator.run_id or 0)
+    assert stored.summary.status == RunStatus.FINISHED
+    [kit] = stored.kits
+    assert cell.simulator.held == [] and cell.simulator.session_version == 1
+    first = min(cell.simulator.placed_at.values())
+    assert first >= epoch + kit.box_change_end
+    robot = [p for p in stored.picks if p.agent == Agent.ROBOT]
+    assert robot and all(p.start >= kit.box_change_end for p in robot)
+    assert CellEvent.BOX_HOLD in [n.kind for n in stored.notes]
+
+
+# ---- the worker's say -------------------------------------------------------------------
+
+
+async def until_the_screen(cell: FakeCell, wanted: Callable[[WorkerView], bool]) -> None:
+    """Play on until the worker's screen shows what ``wanted`` looks for."""
+    await play(cell, until=lambda c: wanted(c.view))
+    assert wanted(cell.view), "the run ended before the screen showed it"
+
+
+@pytest.mark.parametrize("agent", [Agent.ROBOT, Agent.HUMAN])
+def test_the_workers_say_re_plans_with_the_object_pinned_and_is_replayed(
+    run: Any, station: Station, store: RunStore, agent: Agent
+) -> None:
+    setup = setup_of(station, kits=2)
+    offered = (lambda v: v.give is not None) if agent == Agent.ROBOT else (lambda v: v.take)
+
+    async def scenario() -> tuple[int, str]:
+        time = ManualTime()
+        async with fake_cell(setup, store, time=time) as cell:
+            await until_the_screen(cell, offered)
+            view = cell.view
+            object_id = view.give if agent == Agent.ROBOT else view.take
+            assert object_id is not None
+            assert await cell.coordinator.choose(object_id, agent) == ""
+            await cell.coordinator.settled()
+            plan = cell.coordinator.snapshot().plan
+            assert plan is not None and plan.cause == Cause.WORKER_CHOICE
+            assert plan.schedule.pick(object_id).agent == agent  # pinned
+            said = " | ".join(cell.coordinator.supervisor_view().events)
+            assert f"the worker {'gave' if agent == Agent.ROBOT else 'took'} {object_id}" in said
+            late = await cell.coordinator.choose(object_id, agent)
+            assert late  # said once: a second time is refused, saying why
+            await cell.wait(0.1)
+            run_id = cell.coordinator.run_id or 0
+        async with fake_cell(setup, store, resume=run_id, time=time) as again:
+            again.accepted.update(job for job, _ in again.link.adopted)
+            assert again.coordinator.executor is not None
+            assert again.coordinator.executor.pins == {object_id: agent}  # replayed
+            await play(again)
+        return run_id, object_id
+
+    run_id, object_id = run(scenario())
+    stored = store.load(run_id)
+    assert stored.summary.status == RunStatus.FINISHED
+    assert run_violations(list(stored.kits)) == []
+    [pick] = [p for p in stored.picks if p.object == object_id and p.kit == 0]
+    assert pick.agent == agent
+    chosen = [r.event for r in stored.inputs if isinstance(r.event, WorkerChose)]
+    assert [(e.object, e.agent) for e in chosen] == [(object_id, agent)]
+    assert "Decisions of the worker and the supervisor" in run_report(stored)

@@ -14,6 +14,8 @@ from cokitting.store import RunConfig
 
 #: After an instruction appears, a press is taken for a bounce or a double press this long.
 DEFAULT_PRESS_GUARD = 0.5
+#: How long the robot may be out of reach before the kit is planned without it [s].
+DEFAULT_ROBOT_TIMEOUT = 10.0
 
 
 @dataclass(frozen=True)
@@ -24,6 +26,8 @@ class CellSetup:
     an instruction appears a press is ignored as a bounce or a double press. ``learned`` is
     the model learned durations start from (None: the plans use nominal durations): empty,
     to be fitted from the worker's recorded picks, or an exported model's.
+    ``robot_timeout`` is how long the robot may be out of reach before the kit is planned
+    without it; ``autostart``: the first kit starts at once, not on the worker's START.
     """
 
     station: str
@@ -34,6 +38,8 @@ class CellSetup:
     press_guard: float = DEFAULT_PRESS_GUARD
     worker: str = ""
     learned: LearnedDurations | None = None
+    robot_timeout: float = DEFAULT_ROBOT_TIMEOUT
+    autostart: bool = False
 
 
 def rack_layout(station: Station) -> RackLayout:
@@ -63,6 +69,8 @@ def cell_setup(
     press_guard: float = DEFAULT_PRESS_GUARD,
     durations: PlanDurations | None = None,
     worker_model: tuple[WorkerDocument, LearnedDurations] | None = None,
+    robot_timeout: float = DEFAULT_ROBOT_TIMEOUT,
+    autostart: bool = False,
 ) -> CellSetup:
     """The live run of ``station``: its kit orders (``kits`` of them, drawn with ``seed`` when
     they are random), the executor's settings and the rack; `StationError` if an object's
@@ -105,4 +113,6 @@ def cell_setup(
         press_guard=press_guard,
         worker=station.worker.id,
         learned=learned,
+        robot_timeout=robot_timeout,
+        autostart=autostart,
     )

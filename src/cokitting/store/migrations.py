@@ -57,9 +57,14 @@ def _worker_column(connection: Connection) -> None:
     next(i for i in runs.indexes if i.name == "ix_runs_worker").create(connection)
 
 
+def _lease(connection: Connection) -> None:
+    add_column(connection, Base.metadata.tables[RunRow.__tablename__].c.lease)
+
+
 STEPS = (
     Step(2, "the typed run log: events.source and events.data", _typed_log),
     Step(3, "the worker of each run: runs.worker, indexed with the station", _worker_column),
+    Step(4, "one coordinator per live run: runs.lease", _lease),
 )
 
 

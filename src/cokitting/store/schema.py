@@ -18,7 +18,7 @@ from sqlalchemy import JSON, BigInteger, DateTime, Float, ForeignKey, Index, Int
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 #: The version of the tables below; 1 is the schema before it was versioned.
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 
 
 class Base(DeclarativeBase):
@@ -50,6 +50,7 @@ class RunRow(Base):
     config: Mapped[dict[str, Any]] = mapped_column(JSON)
     baseline_id: Mapped[int | None] = mapped_column(ForeignKey("runs.id", ondelete="SET NULL"))
     worker: Mapped[str | None] = mapped_column(Text)  # whose picks these are; since schema 3
+    lease: Mapped[dict[str, Any] | None] = mapped_column(JSON)  # since schema 4, `lease`
 
 
 class KitRow(Base):
