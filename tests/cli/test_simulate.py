@@ -388,3 +388,65 @@ def test_study_worker_prints_exactly_its_json_and_writes_its_report(
     unknown = cokit("study", "worker", "--profile", "expert", "--no-store")
     assert unknown.exit_code == 2
     assert "--profile: unknown expert" in unknown.stderr
+
+
+def test_study_layout_prints_exactly_its_json_and_writes_a_station_simulate_takes(
+    tmp_path: Path,
+) -> None:
+    out_dir = tmp_path / "layout"
+    result = cokit(
+        "study", "layout", "--evaluations", "3", "--seeds", "1", "--kits", "1",
+        "--population", "2", "--cluster", "none", "--out-dir", str(out_dir), "--json",
+    )  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert set(data) == {"baseline", "best", "evaluations", "layout"}
+    assert set(data["baseline"]) == set(data["best"]) == {"productivity", "strain", "cost"}
+    assert data["evaluations"] == 3
+    assert [set(item) for item in data["layout"]] == [{"object", "slot", "x", "height"}] * 32
+    assert json.loads((out_dir / "layout-study.json").read_text()) == data
+    report = (out_dir / "layout-study.html").read_text()
+    assert report.count("<img") >= 3 and "before and after" in report
+    written = out_dir / "layout.yaml"
+    simulated = cokit("simulate", str(written), "--kits", "1", "--no-store", "--json")
+    assert simulated.exit_code == 0, simulated.stderr
+    placed = {item["object"]: (item["x"], item["height"]) for item in data["layout"]}
+    picks = json.loads(simulated.stdout)["kits"][0]["picks"]
+    assert all(placed[p["object"]][0] == p["x"] for p in picks)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("  slots:\n", "  slotz:\n", "rack.slotz: unknown field"),
+        ("10.5, slot: A1-90}", "10.5, slot: Z9}", "objects[2] (id '3').slot: no slot 'Z9'"),
+        (
+            "  random: {count: 20, min_objects: 6, max_objects: 9}",
+            '  orders: [["3", "99"]]',
+            "kits.orders[0]: unknown object id(s) ['99']",
+        ),
+    ],
+)
+def test_study_layout_refuses_a_bad_station_by_name(
+    tmp_path: Path, old: str, new: str, message: str
+) -> None:
+    path = tmp_path / "station.yaml"
+    text = default_station_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    result = cokit("study", "layout", str(path), "--cluster", "none", "--out-dir", str(tmp_path))
+    assert result.exit_code == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "layout.yaml").exists()
+
+
+def test_study_layout_refuses_a_station_without_slots(tmp_path: Path) -> None:
+    path = tmp_path / "station.yaml"
+    path.write_text(
+        "name: no-slots\nrack: {length: 1.6}\nworker: {height: 180}\nbox_change_time: 1\n"
+        'alpha: 0.8\nkits: {orders: [["1"]]}\nobjects:\n'
+        '  - {id: "1", x: 0.1, height: 60, weight: 1, human_duration: 4, robot_duration: 9}\n'
+    )
+    result = cokit("study", "layout", str(path), "--cluster", "none", "--out-dir", str(tmp_path))
+    assert result.exit_code == 2
+    assert "rack.slots: the rack lists no slots" in result.stderr

@@ -26,12 +26,15 @@ from cokitting.cli.worker import DurationsOption, WorkerModelOption
 from cokitting.execution import HumanRemaining, Mode
 from cokitting.simulation.alpha_study import KIT_SIZES, KITS_PER_SIZE
 from cokitting.simulation.experiment import CYCLES, MIN_OBJECTS
+from cokitting.simulation.layout_study import EVALUATIONS, POPULATION
+from cokitting.simulation.layout_study import SEEDS as LAYOUT_SEEDS
 from cokitting.simulation.worker_study import KITS, SEEDS
 
 if TYPE_CHECKING:
     from rich.table import Table
 
     from cokitting.simulation.experiment import Experiment
+    from cokitting.simulation.layout_study import LayoutStudy
     from cokitting.simulation.worker_study import WorkerStudy
 
 SHORT_LABELS = {"productivity": "Λ [obj/s]", "strain": "E", "cost": "Δ"}
@@ -455,4 +458,111 @@ def _worker_table(study: WorkerStudy) -> Table:
             if name == CONVERGING and errors:
                 error = f"{100 * errors[min(30, len(errors)) - 1]:.1f} %"
             table.add_row(*cells, error)
+    return table
+
+
+@study_app.command("layout")
+def study_layout_command(
+    station_file: StationArgument = None,
+    *,
+    evaluations: Annotated[
+        int, typer.Option(min=2, help="Layouts to evaluate, at most (the station's among them).")
+    ] = EVALUATIONS,
+    time_budget: Annotated[
+        float | None,
+        typer.Option(min=0, help="Seconds: no batch of layouts starts after them."),
+    ] = None,
+    seeds: Annotated[int, typer.Option(min=1, help="Seeds each layout is run on.")] = LAYOUT_SEEDS,
+    kits: Annotated[
+        int | None, typer.Option(min=1, help="Kits per seed (default: the station's).")
+    ] = None,
+    population: Annotated[
+        int, typer.Option(min=2, help="Layouts evaluated at a time (a batch).")
+    ] = POPULATION,
+    seed: SeedOption = 0,
+    cluster: ClusterOption = "local",
+    workers: WorkersOption = None,
+    out_dir: Annotated[
+        Path, typer.Option("--out-dir", help="Folder for the report, data and station file.")
+    ] = Path("out/study-layout"),
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the indices and the best layout as JSON.")
+    ] = False,
+) -> None:
+    """Where on the rack each object should sit: a search of the station's layouts, each
+    scored by simulating its kit orders online; the best written as a station file."""
+    import json
+
+    from cokitting.cli.cluster import study_runner, study_stops
+    from cokitting.cli.console import out, print_wide, progress_bar
+    from cokitting.report import layout_report
+    from cokitting.simulation.layout_study import layout_study
+    from cokitting.station import station_text
+
+    station = station_of(station_file)
+    if not station.rack.slots:
+        fail(f"{station_file or 'the station'}: rack.slots: the rack lists no slots to search")
+    if kits is not None and station.kits.orders is not None and kits > len(station.kits.orders):
+        fail(f"--kits: the station lists {len(station.kits.orders)} kits, not {kits}")
+    started = time.perf_counter()
+    label = f"layout study: {evaluations} layouts × {seeds} seeds"
+    with (
+        study_stops(unwritten=out_dir),
+        study_runner(cluster, workers) as runner,
+        progress_bar(label, transient=False) as progress,
+    ):
+        study = layout_study(
+            station,
+            evaluations=evaluations,
+            time_budget=time_budget,
+            seeds=seeds,
+            kits=kits,
+            population=population,
+            seed=seed,
+            runner=runner,
+            progress=progress,
+        )
+    seconds = time.perf_counter() - started
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = out_dir / "layout.yaml"
+    heading = (
+        f"Station {station.name} with the best layout `cokit study layout` found: "
+        f"{study.evaluations} layouts, {seeds} seeds of {study.kits} kits, seed {seed}.\n"
+        f"Objects moved: {', '.join(study.moved) or 'none'}."
+    )
+    written.write_text(station_text(study.best, heading), encoding="utf-8")
+    page = out_dir / "layout-study.html"
+    page.write_text(layout_report(study, seconds, str(written)), encoding="utf-8")
+    data = out_dir / "layout-study.json"
+    results = study.to_json()
+    data.write_text(json.dumps(results), encoding="utf-8")
+    if as_json:
+        print(json.dumps(results))
+        return
+    print_wide(_layout_table(study))
+    out.print(
+        f"{study.evaluations} layouts in {seconds:.1f} s (stopped by the {study.stopped_by}); "
+        f"station file: {written}; report: {page}; data: {data}"
+    )
+
+
+def _layout_table(study: LayoutStudy) -> Table:
+    """The station's layout and the best found, on the held-out seeds."""
+    from rich.table import Table
+
+    from cokitting.execution import INDICES, change_percent
+
+    baseline, best = study.held_out
+    table = Table(title=f"held-out seeds, {len(best.metrics.kits)} kits; moved: {len(study.moved)}")
+    table.add_column("layout")
+    for index in INDICES:
+        table.add_column(SHORT_LABELS[index], justify="right")
+        table.add_column("change", justify="right")
+    for name, score in (("as given", baseline), ("best found", best)):
+        cells = [name]
+        for index in INDICES:
+            value = score.metrics.mean(index)
+            change = change_percent(value, baseline.metrics.mean(index))
+            cells += [f"{value:.4f}", f"{change:+.1f} %"]
+        table.add_row(*cells)
     return table

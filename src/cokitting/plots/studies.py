@@ -1,13 +1,23 @@
-"""The figures of the alpha study (thesis Figs. 5.5, 5.6 and 5.7) and of the worker study."""
+"""The figures of the alpha study (thesis Figs. 5.5, 5.6 and 5.7), of the worker study and of
+the layout study."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from cokitting.model import Schedule
 from cokitting.plots.gantt import blocks_before_plan, draw_timeline
 from cokitting.simulation.alpha_study import AlphaStudy, KitPlans
+from cokitting.simulation.layout_study import LayoutStudy
 from cokitting.simulation.worker_study import CONVERGING, WorkerStudy
+from cokitting.station import Station
 
 BASELINE_COLOR = "#d62728"
 MAKESPAN_COLOR = "#d62728"
@@ -118,6 +128,75 @@ def convergence_curves(study: WorkerStudy, target: float = 0.10) -> Figure:
     ax.set_ylabel("mean |D^h planned / true mean - 1| [%]")
     ax.set_title(f"learned durations, {CONVERGING} (mean over seeds)", fontsize=10)
     ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return figure
+
+
+def _draw_rack(ax: Axes, station: Station, moved: Sequence[str], title: str) -> ScalarMappable:
+    """One layout, front view: each slot at its x and shelf, its object's id, coloured by
+    the strain of a pick there; hatched where the robot cannot pick the object."""
+    strains = station.strains()
+    held = {o.slot: o for o in station.objects}
+    colours, norm = colormaps["RdYlGn_r"], Normalize(1, 12)
+    width, height = 0.16, 20.0
+    for slot in station.rack.slots:
+        obj = held.get(slot.id)
+        corner = (slot.x - width / 2, slot.height - height / 2)
+        if obj is None:
+            ax.add_patch(Rectangle(corner, width, height, fill=False, linestyle=":"))
+            continue
+        ax.add_patch(
+            Rectangle(
+                corner,
+                width,
+                height,
+                facecolor=colours(norm(strains[obj.id])),
+                edgecolor="black",
+                linewidth=2.2 if obj.id in moved else 0.6,
+                hatch="" if obj.robot_picks else "///",
+            )
+        )
+        ax.text(slot.x, slot.height, obj.id, ha="center", va="center", fontsize=8)
+    ax.set_xlim(-0.15, station.rack.length + 0.05)
+    heights = [s.height for s in station.rack.slots]
+    ax.set_ylim(min(heights) - 25, max(heights) + 25)
+    ax.axvline(station.rack.length, color="#555555", linewidth=0.8)
+    ax.text(-0.12, min(heights) - 18, "◀ box, worker", fontsize=8)
+    ax.text(station.rack.length - 0.02, min(heights) - 18, "robot ▶", ha="right", fontsize=8)
+    ax.set_xlabel("x along the rack [m]")
+    ax.set_ylabel("shelf height [cm]")
+    ax.set_title(title, fontsize=10)
+    return ScalarMappable(norm, colours)
+
+
+def rack_layouts(study: LayoutStudy) -> Figure:
+    """The rack before (the station's layout) and after (the best found), drawn."""
+    figure = Figure(figsize=(11.0, 4.2), layout="constrained")
+    before, after = figure.subplots(1, 2, sharey=True)
+    _draw_rack(before, study.station, (), f"{study.station.name}: as given")
+    scale = _draw_rack(after, study.best, study.moved, f"best found ({len(study.moved)} moved)")
+    figure.colorbar(scale, ax=[before, after], label="strain of a pick there (REBA)")
+    return figure
+
+
+def search_progress(study: LayoutStudy) -> Figure:
+    """Each batch's costs and the best so far, against the layouts evaluated."""
+    figure = Figure(figsize=(7.5, 4.0), layout="constrained")
+    ax = figure.subplots()
+    for batch in study.batches:
+        ax.scatter([batch.evaluations] * len(batch.costs), batch.costs, s=8, color="#999999")
+    ax.step(
+        [b.evaluations for b in study.batches],
+        [b.best for b in study.batches],
+        where="post",
+        color=STRAIN_COLOR,
+        label="best so far",
+    )
+    ax.axhline(study.baseline.cost, color=BASELINE_COLOR, linestyle="--", label="as given")
+    ax.set_xlabel("layouts evaluated")
+    ax.set_ylabel("Δ (on the search's seeds)")
+    ax.set_title("the search (grey: each batch's layouts)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return figure

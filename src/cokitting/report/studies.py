@@ -1,4 +1,5 @@
-"""The reports of the studies: the alpha trade-off (5.2), the experiment (5.3), the worker."""
+"""The reports of the studies: the alpha trade-off (5.2), the experiment (5.3), the worker, the
+rack's layout."""
 
 from __future__ import annotations
 
@@ -11,11 +12,14 @@ from cokitting.plots.studies import (
     convergence_curves,
     improvement_curves,
     plans_per_alpha,
+    rack_layouts,
+    search_progress,
     tradeoff_scatter,
 )
 from cokitting.report.page import figure, number, page, paragraph, section, table
 from cokitting.simulation.alpha_study import AlphaStudy
 from cokitting.simulation.experiment import BASELINE, Experiment
+from cokitting.simulation.layout_study import LayoutStudy, Score
 from cokitting.simulation.worker_study import CONVERGING, WorkerStudy
 
 NAMES = {"productivity": "Λ [objects/s]", "strain": "E", "cost": "Δ"}
@@ -269,3 +273,81 @@ def worker_report(
             section("Stored runs (cokit report RUN)", table(["shift", "variant", "run"], rows, 2))
         )
     return page("CoKitting: the worker study (learned durations)", sections)
+
+
+def layout_table(study: LayoutStudy) -> str:
+    """The indices of the station's layout, the starting assignment and the best found."""
+    baseline, best = study.held_out
+    rows: list[tuple[str, str, Score]] = [
+        ("as given", "search", study.baseline),
+        ("expected-cost assignment (start)", "search", study.start),
+        ("best found", "search", study.found),
+        ("as given", "held-out", baseline),
+        ("best found", "held-out", best),
+    ]
+    headers = ["layout", "seeds", "kits", *(NAMES[i] for i in INDICES), "Δ median"]
+    headers += ["Λ vs as given", "Δ vs as given"]
+    cells = []
+    for name, seeds, score in rows:
+        reference = study.baseline if seeds == "search" else baseline
+        m = score.metrics
+        cells.append(
+            [
+                name,
+                seeds,
+                len(m.kits),
+                *(number(m.mean(i)) for i in INDICES),
+                number(m.spread("cost").median),
+                f"{change_percent(m.productivity, reference.metrics.productivity):+.1f} %",
+                f"{change_percent(m.cost, reference.metrics.cost):+.1f} %",
+            ]
+        )
+    return table(headers, cells, text_columns=2)
+
+
+def moves_table(study: LayoutStudy) -> str:
+    before = study.station.layout
+    slots = {s.id: s for s in study.best.rack.slots}
+    rows = [
+        (obj, before[obj], slot, f"{slots[slot].x:g}", f"{slots[slot].height:g}")
+        for obj, slot in study.best.layout.items()
+        if before[obj] != slot
+    ]
+    return table(["object", "from", "to", "x [m]", "height [cm]"], rows, text_columns=3)
+
+
+def layout_report(study: LayoutStudy, seconds: float | None = None, written: str = "") -> str:
+    timing = f" in {seconds:.1f} s" if seconds is not None else ""
+    baseline, best = study.held_out
+    cost = change_percent(best.metrics.cost, baseline.metrics.cost)
+    sections = [
+        paragraph(
+            f"Station {study.station.name}: {study.evaluations} layouts evaluated (stopped "
+            f"by the {study.stopped_by}){timing}, each on {study.seeds} seed(s) of "
+            f"{study.kits} kits run online, the same kits and simulated worker for every "
+            f"layout; seed {study.seed}. Δ with the bounds of each kit's first schedule on "
+            "the station's own layout. On held-out seeds (other kits, other draws of the "
+            f"worker) the best layout changes Δ by {cost:+.1f} % against the layout as given."
+            + (f" Written as a station file: {written}." if written else "")
+        ),
+        section(
+            "The rack before and after",
+            figure(rack_layouts(study), "the rack before and after"),
+            paragraph(
+                "Colour: the REBA score of a pick of that object there (the worker's "
+                "ergonomic function); hatched: the robot cannot pick it there; a thick "
+                "edge: an object the best layout moved; dotted: an empty slot."
+            ),
+            moves_table(study),
+        ),
+        section("Indices over every kit", layout_table(study)),
+        section(
+            "Weighted box plots, held-out seeds (Fig. 5.9)",
+            figure(
+                weighted_boxplots({"as given": baseline.metrics, "best found": best.metrics}),
+                "weighted box plots",
+            ),
+        ),
+        section("The search", figure(search_progress(study), "the search's progress")),
+    ]
+    return page("CoKitting: the layout study (where each object sits)", sections)

@@ -95,7 +95,7 @@ class ExperimentRun:
         )
 
 
-class _StopPoints:
+class StopPoints:
     """A `Recorder` that records nothing: after each record, a run stops here on Ctrl-C."""
 
     def record(self, record: Record, /) -> None:
@@ -105,7 +105,7 @@ class _StopPoints:
 def _simulate(task: CycleRun) -> ExperimentRun:
     """One run, on a worker: written to its stored run as it happens, if any."""
     if task.store is None or task.run_id is None:
-        result = task.run.run(_StopPoints())
+        result = task.run.run(StopPoints())
         return ExperimentRun(task.cycle, task.variant, task.seed, task.config, result)
     with RunStore(task.store) as store:
         if store.summary(task.run_id).status != RunStatus.QUEUED:
@@ -113,7 +113,7 @@ def _simulate(task: CycleRun) -> ExperimentRun:
                 f"run {task.run_id} ({task.label}) was under way on a worker that died"
             )
         with store.writer(task.run_id).closing() as writer:
-            result = task.run.run(Fanout((writer, _StopPoints())))
+            result = task.run.run(Fanout((writer, StopPoints())))
     return ExperimentRun(task.cycle, task.variant, task.seed, task.config, result, task.run_id)
 
 
