@@ -59,6 +59,7 @@ bench: $(VENV)/.installed-test system-packages
 	$(BIN)/python benchmarks/cell.py
 	$(BIN)/python benchmarks/reba.py
 	$(BIN)/python benchmarks/studies.py
+	$(BIN)/python benchmarks/cluster.py
 	$(BIN)/python benchmarks/cli.py
 
 clean:
