@@ -68,7 +68,7 @@ class Score:
         return self.metrics.cost
 
     def summary(self) -> dict[str, float]:
-        return {index: self.metrics.mean(index) for index in ("productivity", "strain", "cost")}
+        return self.metrics.summary
 
 
 @dataclass(frozen=True)
