@@ -25,7 +25,7 @@ if TYPE_CHECKING:
         parse_instance,
         parse_schedule,
     )
-    from cokitting.scheduling import Check, check, human_only_plan, solve
+    from cokitting.scheduling import Check, SolverName, check, human_only_plan, solve
 
 _HOMES = {
     "cokitting.model": (
@@ -40,7 +40,7 @@ _HOMES = {
         "parse_instance",
         "parse_schedule",
     ),
-    "cokitting.scheduling": ("Check", "check", "human_only_plan", "solve"),
+    "cokitting.scheduling": ("Check", "SolverName", "check", "human_only_plan", "solve"),
 }
 _HOME_OF = {name: module for module, names in _HOMES.items() for name in names}
 
@@ -64,6 +64,7 @@ __all__ = [
     "Pick",
     "Schedule",
     "ScheduleError",
+    "SolverName",
     "Status",
     "check",
     "human_only_plan",

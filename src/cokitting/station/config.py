@@ -12,7 +12,15 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Literal, Self
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from cokitting.ergonomics import ergonomic_function
 from cokitting.execution import (
@@ -24,7 +32,7 @@ from cokitting.execution import (
     PlanDurations,
     Settings,
 )
-from cokitting.model import KitObject, ObjectId
+from cokitting.model import KitObject, ObjectId, order_cycle, remaining_objects
 from cokitting.station.profiles import HumanProfile, RobotProfile
 from cokitting.station.slots import Slot, SlotTimes, moved_durations, place_objects, slot_problems
 
@@ -85,6 +93,7 @@ class RackObject(BaseModel):
     robot_can_pick: bool = True
     strain: float | None = Field(default=None, ge=0)  # a measured score; else the function's
     slot: str | None = None  # where it sits, on a rack with slots
+    before: tuple[ObjectId, ...] = ()  # the packing order, in every kit that holds both
     note: str = ""
 
     @field_validator("x", "height", "weight", "human_duration", "robot_duration", "strain")
@@ -102,6 +111,15 @@ class RackObject(BaseModel):
     def robot_picks(self) -> bool:
         """Whether the robot can pick it where it sits (its gripper holds it, it reaches it)."""
         return self.robot_can_pick and self.robot_duration is not None
+
+    @model_serializer(mode="wrap")
+    def _compact(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        data: dict[str, Any] = handler(self)
+        if not data.get("before", True):
+            del data["before"]  # no packing order: the file as it was
+        if "slot" in data and data["slot"] is None:
+            del data["slot"]  # a rack without slots: the file as it was
+        return data
 
 
 class Rack(BaseModel):
@@ -220,6 +238,17 @@ class Station(BaseModel):
                     f"objects[{k}] (id {obj.id!r}).x: {obj.x:g} is beyond the rack's "
                     f"length {self.rack.length:g}"
                 )
+        for k, obj in enumerate(self.objects):
+            unknown = [i for i in obj.before if i not in seen]
+            if unknown:
+                raise ValueError(
+                    f"objects[{k}] (id {obj.id!r}).before: unknown object id(s) {unknown}"
+                )
+        cycle = order_cycle({o.id: o.before for o in self.objects})
+        if cycle:
+            raise ValueError(
+                f"objects: the packing order has a cycle: {' before '.join(map(repr, cycle))}"
+            )
         self._check_slots()
         if self.kits.orders is not None:
             for k, order in enumerate(self.kits.orders):
@@ -345,6 +374,7 @@ class Station(BaseModel):
                 robot_duration=o.robot_duration if o.robot_picks else None,
                 strain=strains[o.id],
                 robot_can_pick=o.robot_picks,
+                before=o.before,
             )
             for o in self.objects
         }
@@ -386,8 +416,8 @@ class Station(BaseModel):
     def kits_for(
         self, orders: list[tuple[str, ...]], strain: StrainFunction | None = None
     ) -> list[Kit]:
-        objects = self.kit_objects(strain)
-        return [Kit(tuple(objects[i] for i in order)) for order in orders]
+        objects = list(self.kit_objects(strain).values())
+        return [Kit(remaining_objects(objects, order)) for order in orders]
 
     def settings(self, mode: Mode, human_remaining: HumanRemaining | None = None) -> Settings:
         """The executor's settings; the robot waits at the rack's right end."""

@@ -1,27 +1,41 @@
-"""Solving with CP-SAT: decompose first, then search the full model for the time left.
+"""Solving with CP-SAT against one deadline: first plans, decomposition, full search.
 
-1. A first plan: the plan being replaced (on a re-plan, kept in its order and moved as
-   early as the new state allows) or the heuristic's, whichever is better. It is also the
+1. First plans: the human-only plan, the plan being replaced (on a re-plan, kept in its
+   order and moved as early as the new state allows) and the heuristic's; the best is the
    answer if nothing better is found in time.
-2. Decomposition (logic-based Benders with no-good cuts): the assignment master gives an
-   assignment and a lower bound; the full model with that assignment fixed sequences it.
-   A plan that meets the bound is proven optimal at once; otherwise the assignment is cut
-   off and the master asked again, a few rounds.
-3. The full model, started from the best plan so far and told the lower bound proven so
+2. The models are built (on a very large kit the deadline may pass while building: the
+   best plan so far is then the answer).
+3. Decomposition (logic-based Benders, from 10 objects): the assignment master gives an
+   assignment and a lower bound; can the full model with that assignment fixed meet the
+   bound? If so the plan is proven optimal at once. If not, the best plan of that
+   near-best assignment is looked for (capped), the assignment is cut off and the master
+   asked again, its last bound as a floor, a few rounds. After the first round (most kits
+   are proven by it) and after the rounds, the local search polishes the best plan.
+4. The full model, started from the best plan so far and told the lower bound proven so
    far, for the time left.
+
+Every solver call gets only the time left; see `cokitting.scheduling.deadline`.
 """
 
 from __future__ import annotations
 
 import math
-import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ortools.sat.python import cp_model
 
 from cokitting.model import Schedule, Status
-from cokitting.scheduling.cpsat.model import DEFAULT_OPTIONS, CpSatOptions, FullModel, Master
+from cokitting.scheduling.baseline import human_only_solution
+from cokitting.scheduling.cpsat.model import (
+    DEFAULT_OPTIONS,
+    CpSatOptions,
+    FullModel,
+    Layout,
+    Master,
+)
+from cokitting.scheduling.deadline import Deadline, OutOfTime
 from cokitting.scheduling.heuristic import decoded, heuristic_solution
+from cokitting.scheduling.local_search import improved
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, duration, repaired, to_schedule
 
@@ -30,17 +44,22 @@ DECOMPOSITION_ROUNDS = 6
 DECOMPOSITION_SHARE = 0.8
 #: Below this many objects the full search alone is as fast (benchmarks/scheduler.py).
 DECOMPOSITION_FROM = 10
-
-
-class _Clock:
-    def __init__(self, seconds: float) -> None:
-        self.end = time.perf_counter() + seconds
-
-    def left(self, until: float | None = None) -> float:
-        return max(0.0, (self.end if until is None else until) - time.perf_counter())
-
-    def share(self, fraction: float) -> float:
-        return time.perf_counter() + fraction * self.left()
+#: The most of the decomposition's time left that sequencing one assignment may take: a
+#: sequencing that does not meet the master's bound can be slow to prove.
+SEQUENCING_SHARE = 0.3
+#: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
+#: some 40 ms at 20 objects, 300 ms at 40); the local search's share.
+HEURISTIC_SHARE = 0.25
+HEURISTIC_MOST = 0.3
+LOCAL_SEARCH_SHARE = 0.25
+#: The local search's share of the time left after the decomposition, if it did not prove.
+REPOLISH_SHARE = 0.5
+#: Below this many objects CP-SAT proves the optimum sooner than the local search ends.
+LOCAL_SEARCH_FROM = 10
+#: Time kept back from every solver call for reading its answer (seconds; measured in
+#: benchmarks/scheduler.py), and the least time worth starting a call with.
+SOLVER_MARGIN = 0.005
+SOLVER_LEAST = 0.002
 
 
 def plan_value(problem: Problem, solution: Solution) -> int:
@@ -54,9 +73,9 @@ def plan_value(problem: Problem, solution: Solution) -> int:
     return weights.time * makespan + weights.strain * strain
 
 
-def _solver(seconds: float, options: CpSatOptions, lp_search: bool) -> cp_model.CpSolver:
+def _solver(deadline: Deadline, options: CpSatOptions, lp_search: bool) -> cp_model.CpSolver:
     solver = cp_model.CpSolver()
-    solver.parameters.max_time_in_seconds = max(seconds, 0.001)
+    solver.parameters.max_time_in_seconds = max(deadline.left() - SOLVER_MARGIN, 0.001)
     solver.parameters.num_workers = options.workers
     solver.parameters.random_seed = 0
     if lp_search:
@@ -64,6 +83,10 @@ def _solver(seconds: float, options: CpSatOptions, lp_search: bool) -> cp_model.
     solver.parameters.hint_conflict_limit = 0  # take a hint as a first plan, then search freely
     solver.parameters.catch_sigint_signal = False  # leave Ctrl-C to the application
     return solver
+
+
+def _worth_a_call(deadline: Deadline) -> bool:
+    return deadline.left() - SOLVER_MARGIN >= SOLVER_LEAST
 
 
 def _read(problem: Problem, solver: cp_model.CpSolver, full: FullModel) -> Solution:
@@ -81,13 +104,28 @@ class _Search:
     """The best plan so far and the best lower bound proven so far (integer objective)."""
 
     problem: Problem
-    full: FullModel
     options: CpSatOptions
+    deadline: Deadline
     plan: Solution | None = None
     value: float = math.inf
     lower: float = 0.0
+    polished: Solution | None = field(default=None, repr=False)  # a known local optimum
 
-    def offer(self, plan: Solution) -> None:
+    def polish(self, share: float) -> None:
+        """The local search from the best plan, for ``share`` of the time left; again only
+        if the plan has changed or the last search was cut short."""
+        if self.plan is None or self.plan == self.polished:
+            return
+        result = improved(
+            self.problem, self.plan, self.deadline.sooner(share * self.deadline.left())
+        )
+        self.offer(result.plan)
+        if result.local_optimum:  # from here the search would come back to the same plan
+            self.polished = self.plan
+
+    def offer(self, plan: Solution | None) -> None:
+        if plan is None:
+            return
         value = plan_value(self.problem, plan)
         if value < self.value:
             self.plan, self.value = plan, value
@@ -96,78 +134,136 @@ class _Search:
     def proven(self) -> bool:
         return self.plan is not None and self.lower >= self.value
 
-    def decompose(self, clock: _Clock) -> None:
-        master = Master(self.problem, self.options)
-        stop = clock.share(DECOMPOSITION_SHARE)
+    def decompose(self, full: FullModel, layout: Layout, polish: bool) -> None:
+        """The master rounds; ``polish``: the local search after the first, if it did not
+        prove the optimum (most kits are proven in the first round: they need no polish)."""
+        master = Master(self.problem, self.options, layout, self.deadline)
+        stop = self.deadline.share(DECOMPOSITION_SHARE)
         explored = math.inf  # the least lower bound of the assignments cut off so far
-        for _ in range(DECOMPOSITION_ROUNDS):
-            if self.proven or clock.left(stop) <= 0:
+        for round_ in range(DECOMPOSITION_ROUNDS):
+            if round_ == 1 and polish and not self.proven:
+                self.polish(LOCAL_SEARCH_SHARE)
+            if self.proven or not _worth_a_call(stop):
                 return
-            solver = _solver(clock.left(stop), self.options, lp_search=False)
+            solver = _solver(stop, self.options, lp_search=False)
             code = solver.solve(master.model)
             if code == cp_model.INFEASIBLE:  # every assignment has been cut off
                 self.lower = max(self.lower, explored)
                 return
-            if code != cp_model.OPTIMAL:
+            if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 self.lower = max(self.lower, min(solver.best_objective_bound, explored))
                 return
             human = frozenset(
                 i for i in self.problem.objects if solver.boolean_value(master.human[i])
             )
-            bound = math.floor(solver.objective_value)  # the master's, for this assignment too
+            bound = math.ceil(solver.best_objective_bound - 1e-6)  # for this assignment too
             self.lower = max(self.lower, min(bound, explored))
             if self.proven:
                 return
-            # Can this assignment be sequenced to meet the bound? A feasibility question,
-            # which CP-SAT answers far faster than the optimisation.
-            fixed = self.full.with_assignment(human)
-            fixed.add(self.full.objective <= bound)
-            start = decoded(self.problem, human)
-            self.full.add_hint(
-                to_schedule(self.problem, start), self.options.symmetry_breaking, fixed
-            )
-            solver = _solver(clock.left(stop), self.options, lp_search=False)
-            code = solver.solve(fixed)
-            if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-                self.offer(_read(self.problem, solver, self.full))
-            elif code == cp_model.INFEASIBLE:  # its best plan is worse than the bound
-                explored = min(explored, bound + 1)
-            else:
-                explored = min(explored, bound)
+            least = self._meets(full, human, bound, stop)
+            if self.options.master_plans and least > bound and not self.proven:
+                cap = stop.sooner(SEQUENCING_SHARE * stop.left())
+                least = max(least, self._best_plan(full, human, least, cap))
+            explored = min(explored, least)
+            if code != cp_model.OPTIMAL:  # out of time in the master
+                return
             master.exclude(human)
+            master.model.add(master.objective >= bound)
+
+    def _best_plan(
+        self, full: FullModel, human: frozenset[int], bound: float, stop: Deadline
+    ) -> float:
+        """The best plan of an assignment whose plans are worth at least ``bound``, if it is
+        better than the best so far; returns a lower bound on the assignment's best."""
+        if not _worth_a_call(stop):
+            return bound
+        fixed = self._fixed(full, human)
+        if math.isfinite(self.value):
+            fixed.add(full.objective <= int(self.value) - 1)
+        fixed.add(full.objective >= math.ceil(bound))
+        solver, code = self._solve_fixed(full, fixed, stop)
+        if code == cp_model.OPTIMAL:
+            return float(solver.objective_value)
+        if code == cp_model.INFEASIBLE:  # no better than the plan we have
+            return self.value
+        return max(bound, math.ceil(solver.best_objective_bound - 1e-6))
+
+    def _meets(self, full: FullModel, human: frozenset[int], bound: int, stop: Deadline) -> float:
+        """Whether an assignment can be sequenced to meet the master's bound: a feasibility
+        question, which CP-SAT answers far faster than the optimisation; returns a lower
+        bound on the assignment's best plan."""
+        if not _worth_a_call(stop):
+            return bound
+        fixed = self._fixed(full, human)
+        fixed.add(full.objective <= bound)
+        _, code = self._solve_fixed(full, fixed, stop)
+        return bound + 1 if code == cp_model.INFEASIBLE else bound
+
+    def _fixed(self, full: FullModel, human: frozenset[int]) -> cp_model.CpModel:
+        """The full model with the assignment fixed, started from the decoder's plan."""
+        fixed = full.with_assignment(human)
+        start = to_schedule(self.problem, decoded(self.problem, human))
+        full.add_hint(start, self.options.symmetry_breaking, fixed)
+        return fixed
+
+    def _solve_fixed(
+        self, full: FullModel, fixed: cp_model.CpModel, stop: Deadline
+    ) -> tuple[cp_model.CpSolver, cp_model.CpSolverStatus]:
+        solver = _solver(stop, self.options, lp_search=False)
+        code = solver.solve(fixed)
+        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            self.offer(_read(self.problem, solver, full))
+        return solver, code
+
+    def full_search(self, full: FullModel) -> None:
+        if self.plan is not None:
+            full.add_hint(to_schedule(self.problem, self.plan), self.options.symmetry_breaking)
+        full.model.add(full.objective >= math.ceil(self.lower))
+        if not _worth_a_call(self.deadline):
+            return
+        solver = _solver(self.deadline, self.options, self.options.lp_search)
+        code = solver.solve(full.model)
+        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            self.offer(_read(self.problem, solver, full))
+        if code == cp_model.OPTIMAL:
+            self.lower = self.value
+        elif code in (cp_model.FEASIBLE, cp_model.UNKNOWN):
+            self.lower = max(self.lower, solver.best_objective_bound)
 
 
 def solve_cpsat(
     problem: Problem,
-    time_limit: float,
+    time_limit: float | Deadline,
     hint: Schedule | None = None,
     options: CpSatOptions = DEFAULT_OPTIONS,
 ) -> Solution:
-    """Solve with CP-SAT; deterministic for a given input, options and time limit."""
-    clock = _Clock(time_limit)
-    full = FullModel(problem, options)
-    search = _Search(problem, full, options)
-    heuristic = heuristic_solution(problem, budget_seconds=min(0.05, time_limit / 10))
+    """Solve with CP-SAT by ``time_limit`` (seconds from now, or a deadline); deterministic
+    for a given input and options when it proves the optimum in time."""
+    deadline = time_limit if isinstance(time_limit, Deadline) else Deadline.after(time_limit)
+    search = _Search(problem, options, deadline)
+    baseline = human_only_solution(problem)  # the answer of last resort: it always fits
+    search.offer(baseline)
+    search.offer(repaired(problem, hint) if hint is not None else None)
+    budget = min(HEURISTIC_MOST, HEURISTIC_SHARE * deadline.left())
+    heuristic = heuristic_solution(problem, budget, baseline)
     if options.heuristic_hint:
         search.offer(heuristic)
-    warm = repaired(problem, hint) if hint is not None else None
-    if warm is not None:
-        search.offer(warm)
-    if options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM:
-        search.decompose(clock)
-    if not search.proven and clock.left() > 0:
-        if search.plan is not None:
-            full.add_hint(to_schedule(problem, search.plan), options.symmetry_breaking)
-        full.model.add(full.objective >= math.ceil(search.lower))
-        solver = _solver(clock.left(), options, options.lp_search)
-        code = solver.solve(full.model)
-        if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            search.offer(_read(problem, solver, full))
-        if code == cp_model.OPTIMAL:
-            search.lower = search.value
-        elif code in (cp_model.FEASIBLE, cp_model.UNKNOWN):
-            search.lower = max(search.lower, solver.best_objective_bound)
-    search.offer(heuristic)  # the answer of last resort: it always fits
+    decompose = options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM
+    polish = options.local_search and problem.n >= LOCAL_SEARCH_FROM
+    if polish and not decompose:
+        search.polish(LOCAL_SEARCH_SHARE)
+    try:
+        layout = Layout.of(problem, deadline)
+        full = FullModel(problem, options, layout, deadline)
+        if decompose:
+            search.decompose(full, layout, polish)
+            if polish and not search.proven:
+                search.polish(REPOLISH_SHARE)  # from the master's plans, or further
+        if not search.proven:
+            search.full_search(full)
+    except OutOfTime:
+        pass
+    search.offer(heuristic)
     assert search.plan is not None
     status = Status.OPTIMAL if search.proven else Status.FEASIBLE
     bound = problem.weights.objective_bound(min(search.lower, search.value))
