@@ -9,6 +9,7 @@ import pytest
 
 from cokitting.execution import Cause, Mode, PlanDurations
 from cokitting.simulation.agents import WorkState
+from cokitting.simulation.cluster import TaskRunner
 from cokitting.simulation.run import cell_for
 from cokitting.simulation.worker_study import (
     VARIANTS,
@@ -22,7 +23,7 @@ from cokitting.store import RunKind, RunStore
 def test_a_small_study_runs_every_variant_on_the_same_kits_and_worker(tmp_path: Path) -> None:
     station = default_station()
     url = f"sqlite:///{tmp_path / 'runs.db'}"
-    study = worker_study(station, profiles=["typical"], kits=4, seeds=1, workers=1, store=url)
+    study = worker_study(station, profiles=["typical"], kits=4, seeds=1, store=url)
     assert study.variant_names == [v.name for v in VARIANTS]
     kits = {r.variant: [k.objects for k in r.result.kits] for r in study.runs}
     assert len({tuple(v) for v in kits.values()}) == 1  # the same kits in every variant
@@ -76,4 +77,16 @@ def test_a_profile_station_has_that_worker_under_its_own_id() -> None:
 
 def test_an_unknown_profile_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown profile"):
-        worker_study(default_station(), profiles=["expert"], kits=2, seeds=1, workers=1)
+        worker_study(default_station(), profiles=["expert"], kits=2, seeds=1)
+
+
+@pytest.mark.slow
+def test_the_worker_study_gives_the_same_answer_in_process_and_on_one_or_two_workers(
+    local_runners: dict[int, TaskRunner],
+) -> None:
+    station = default_station()
+    options = {"profiles": ["novice"], "kits": 3, "seeds": 2, "seed": 7}
+    inline = [r.outcome for r in worker_study(station, **options).runs]  # type: ignore[arg-type]
+    for workers in (1, 2):
+        study = worker_study(station, runner=local_runners[workers], **options)  # type: ignore[arg-type]
+        assert [r.outcome for r in study.runs] == inline

@@ -20,6 +20,7 @@ from cokitting.execution import (
 from cokitting.model import Instance, KitObject, Schedule
 from cokitting.scheduling import solve
 from cokitting.simulation.agents import SimulatedHuman, SimulatedRobot
+from cokitting.simulation.cluster import ClusterKind, ClusterSpec, open_runner
 from cokitting.simulation.experiment import experiment
 from cokitting.simulation.run import SimulationResult, simulate
 from cokitting.simulation.simulator import SimulatedCell
@@ -196,7 +197,11 @@ def test_a_block_that_raises_fails_its_run_with_the_reason(tmp_path: Path) -> No
 
 
 def test_postgresql_takes_the_runs_of_parallel_workers(postgres_url: str) -> None:
-    result = experiment(default_station(), cycles=1, min_objects=14, workers=2, store=postgres_url)
+    spec = ClusterSpec(ClusterKind.LOCAL, workers=2)
+    with open_runner(spec) as runner:
+        result = experiment(
+            default_station(), cycles=1, min_objects=14, runner=runner, store=postgres_url
+        )
     with RunStore(postgres_url) as store:
         stored = {r.id: r for r in store.runs()}
         for run in result.runs:

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
-from concurrent.futures.process import BrokenProcessPool
-from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from cokitting.cli.app import (
+    ClusterOption,
     DbOption,
     SeedOption,
     StationArgument,
@@ -28,12 +26,15 @@ from cokitting.cli.worker import DurationsOption, WorkerModelOption
 from cokitting.execution import HumanRemaining, Mode
 from cokitting.simulation.alpha_study import KIT_SIZES, KITS_PER_SIZE
 from cokitting.simulation.experiment import CYCLES, MIN_OBJECTS
+from cokitting.simulation.layout_study import EVALUATIONS, POPULATION
+from cokitting.simulation.layout_study import SEEDS as LAYOUT_SEEDS
 from cokitting.simulation.worker_study import KITS, SEEDS
 
 if TYPE_CHECKING:
     from rich.table import Table
 
     from cokitting.simulation.experiment import Experiment
+    from cokitting.simulation.layout_study import LayoutStudy
     from cokitting.simulation.worker_study import WorkerStudy
 
 SHORT_LABELS = {"productivity": "Λ [obj/s]", "strain": "E", "cost": "Δ"}
@@ -207,6 +208,7 @@ def study_alpha_command(
         map(str, KIT_SIZES)
     ),
     seed: SeedOption = 0,
+    cluster: ClusterOption = "local",
     workers: WorkersOption = None,
     out_dir: Annotated[
         Path, typer.Option("--out-dir", help="Folder for the report and data.")
@@ -215,7 +217,8 @@ def study_alpha_command(
     """The alpha trade-off of thesis 5.2: Figs. 5.5-5.7 and Table 5.1 on a station."""
     from rich.table import Table
 
-    from cokitting.cli.console import err, out, print_wide, progress_bar
+    from cokitting.cli.cluster import study_runner, study_stops
+    from cokitting.cli.console import out, print_wide, progress_bar
     from cokitting.report import alpha_report
     from cokitting.simulation.alpha_study import ALPHAS, alpha_study
 
@@ -227,17 +230,15 @@ def study_alpha_command(
         )
     started = time.perf_counter()
     label = f"alpha study: {kits * len(kit_sizes)} kits × {len(ALPHAS)} alphas"
-    try:
-        with progress_bar(label, transient=False) as progress:
-            study = alpha_study(
-                station, kits=kits, sizes=kit_sizes, seed=seed, workers=workers, progress=progress
-            )
-    except KeyboardInterrupt:
-        # the study plans first schedules and executes none: it has no run for the store
-        err.print(f"interrupted: nothing written to {out_dir}")
-        raise typer.Exit(130) from None
-    except BrokenProcessPool:
-        fail(f"a worker process died (killed, or out of memory): nothing written to {out_dir}", 1)
+    # the study plans first schedules and executes none: it has no run for the store
+    with (
+        study_stops(unwritten=out_dir),
+        study_runner(cluster, workers) as runner,
+        progress_bar(label, transient=False) as progress,
+    ):
+        study = alpha_study(
+            station, kits=kits, sizes=kit_sizes, seed=seed, runner=runner, progress=progress
+        )
     seconds = time.perf_counter() - started
     out_dir.mkdir(parents=True, exist_ok=True)
     page = out_dir / "alpha-study.html"
@@ -268,23 +269,6 @@ def study_alpha_command(
     out.print(f"{study.solves} schedules in {seconds:.1f} s; report: {page}; data: {data}")
 
 
-@contextmanager
-def _stops_as_a_study(url: str | None) -> Iterator[None]:
-    """Ctrl-C ends a study with 130, a worker process that died with 1; the store (at
-    ``url``) keeps every run as far as it went, the runs under way marked so."""
-    from cokitting.cli.console import err
-
-    try:
-        yield
-    except KeyboardInterrupt:
-        kept = "" if url is None else f"; {url} keeps every run as far as it went"
-        err.print(f"interrupted{kept}")
-        raise typer.Exit(130) from None
-    except BrokenProcessPool:
-        kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
-        fail(f"a worker process died (killed, or out of memory){kept}", status=1)
-
-
 @study_app.command("experiment", cls=old_spellings({"--out": "--out-dir"}))
 def study_experiment_command(
     station_file: StationArgument = None,
@@ -294,6 +278,7 @@ def study_experiment_command(
         int, typer.Option(min=1, help="Objects to pick per cycle, at least.")
     ] = MIN_OBJECTS,
     seed: SeedOption = 0,
+    cluster: ClusterOption = "local",
     workers: WorkersOption = None,
     db: DbOption = None,
     store_runs: Annotated[
@@ -306,6 +291,7 @@ def study_experiment_command(
 ) -> None:
     """The experiment of thesis 5.3: online vs offline vs human-only, Figs. 5.9 and 5.10.
     With learned durations, each cycle's plans learn from its own picks, from nominal."""
+    from cokitting.cli.cluster import study_runner, study_stops
     from cokitting.cli.console import out, print_wide, progress_bar
     from cokitting.report import experiment_report
     from cokitting.simulation.experiment import VARIANTS
@@ -316,13 +302,17 @@ def study_experiment_command(
         url = None if store is None else store.url  # checked here; each worker writes to it
     started = time.perf_counter()
     label = f"experiment: {cycles} cycles × {len(VARIANTS)} variants"
-    with _stops_as_a_study(url), progress_bar(label, transient=False) as progress:
+    with (
+        study_stops(url),
+        study_runner(cluster, workers, store=url) as runner,
+        progress_bar(label, transient=False) as progress,
+    ):
         result = run_experiment(
             station,
             cycles=cycles,
             min_objects=objects,
             seed=seed,
-            workers=workers,
+            runner=runner,
             progress=progress,
             store=url,
             durations=durations,
@@ -378,6 +368,7 @@ def study_worker_command(
     kits: Annotated[int, typer.Option(min=1, help="Kits per shift.")] = KITS,
     seeds: Annotated[int, typer.Option(min=1, help="Shifts per profile, one per seed.")] = SEEDS,
     seed: SeedOption = 0,
+    cluster: ClusterOption = "local",
     workers: WorkersOption = None,
     db: DbOption = None,
     store_runs: Annotated[
@@ -394,6 +385,7 @@ def study_worker_command(
     online and offline, for each simulated worker profile."""
     import json
 
+    from cokitting.cli.cluster import study_runner, study_stops
     from cokitting.cli.console import out, print_wide, progress_bar
     from cokitting.report import worker_report
     from cokitting.simulation.worker_study import PROFILES, VARIANTS, worker_study
@@ -408,14 +400,18 @@ def study_worker_command(
         url = None if store is None else store.url
     started = time.perf_counter()
     label = f"worker study: {len(profiles)} profiles × {seeds} seeds × {len(VARIANTS)} variants"
-    with _stops_as_a_study(url), progress_bar(label, transient=False) as progress:
+    with (
+        study_stops(url),
+        study_runner(cluster, workers, store=url) as runner,
+        progress_bar(label, transient=False) as progress,
+    ):
         study = worker_study(
             station,
             profiles=profiles,
             kits=kits,
             seeds=seeds,
             seed=seed,
-            workers=workers,
+            runner=runner,
             progress=progress,
             store=url,
         )
@@ -462,4 +458,111 @@ def _worker_table(study: WorkerStudy) -> Table:
             if name == CONVERGING and errors:
                 error = f"{100 * errors[min(30, len(errors)) - 1]:.1f} %"
             table.add_row(*cells, error)
+    return table
+
+
+@study_app.command("layout")
+def study_layout_command(
+    station_file: StationArgument = None,
+    *,
+    evaluations: Annotated[
+        int, typer.Option(min=2, help="Layouts to evaluate, at most (the station's among them).")
+    ] = EVALUATIONS,
+    time_budget: Annotated[
+        float | None,
+        typer.Option(min=0, help="Seconds: no batch of layouts starts after them."),
+    ] = None,
+    seeds: Annotated[int, typer.Option(min=1, help="Seeds each layout is run on.")] = LAYOUT_SEEDS,
+    kits: Annotated[
+        int | None, typer.Option(min=1, help="Kits per seed (default: the station's).")
+    ] = None,
+    population: Annotated[
+        int, typer.Option(min=2, help="Layouts evaluated at a time (a batch).")
+    ] = POPULATION,
+    seed: SeedOption = 0,
+    cluster: ClusterOption = "local",
+    workers: WorkersOption = None,
+    out_dir: Annotated[
+        Path, typer.Option("--out-dir", help="Folder for the report, data and station file.")
+    ] = Path("out/study-layout"),
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the indices and the best layout as JSON.")
+    ] = False,
+) -> None:
+    """Where on the rack each object should sit: a search of the station's layouts, each
+    scored by simulating its kit orders online; the best written as a station file."""
+    import json
+
+    from cokitting.cli.cluster import study_runner, study_stops
+    from cokitting.cli.console import out, print_wide, progress_bar
+    from cokitting.report import layout_report
+    from cokitting.simulation.layout_study import layout_study
+    from cokitting.station import station_text
+
+    station = station_of(station_file)
+    if not station.rack.slots:
+        fail(f"{station_file or 'the station'}: rack.slots: the rack lists no slots to search")
+    if kits is not None and station.kits.orders is not None and kits > len(station.kits.orders):
+        fail(f"--kits: the station lists {len(station.kits.orders)} kits, not {kits}")
+    started = time.perf_counter()
+    label = f"layout study: {evaluations} layouts × {seeds} seeds"
+    with (
+        study_stops(unwritten=out_dir),
+        study_runner(cluster, workers) as runner,
+        progress_bar(label, transient=False) as progress,
+    ):
+        study = layout_study(
+            station,
+            evaluations=evaluations,
+            time_budget=time_budget,
+            seeds=seeds,
+            kits=kits,
+            population=population,
+            seed=seed,
+            runner=runner,
+            progress=progress,
+        )
+    seconds = time.perf_counter() - started
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = out_dir / "layout.yaml"
+    heading = (
+        f"Station {station.name} with the best layout `cokit study layout` found: "
+        f"{study.evaluations} layouts, {seeds} seeds of {study.kits} kits, seed {seed}.\n"
+        f"Objects moved: {', '.join(study.moved) or 'none'}."
+    )
+    written.write_text(station_text(study.best, heading), encoding="utf-8")
+    page = out_dir / "layout-study.html"
+    page.write_text(layout_report(study, seconds, str(written)), encoding="utf-8")
+    data = out_dir / "layout-study.json"
+    results = study.to_json()
+    data.write_text(json.dumps(results), encoding="utf-8")
+    if as_json:
+        print(json.dumps(results))
+        return
+    print_wide(_layout_table(study))
+    out.print(
+        f"{study.evaluations} layouts in {seconds:.1f} s (stopped by the {study.stopped_by}); "
+        f"station file: {written}; report: {page}; data: {data}"
+    )
+
+
+def _layout_table(study: LayoutStudy) -> Table:
+    """The station's layout and the best found, on the held-out seeds."""
+    from rich.table import Table
+
+    from cokitting.execution import INDICES, change_percent
+
+    baseline, best = study.held_out
+    table = Table(title=f"held-out seeds, {len(best.metrics.kits)} kits; moved: {len(study.moved)}")
+    table.add_column("layout")
+    for index in INDICES:
+        table.add_column(SHORT_LABELS[index], justify="right")
+        table.add_column("change", justify="right")
+    for name, score in (("as given", baseline), ("best found", best)):
+        cells = [name]
+        for index in INDICES:
+            value = score.metrics.mean(index)
+            change = change_percent(value, baseline.metrics.mean(index))
+            cells += [f"{value:.4f}", f"{change:+.1f} %"]
+        table.add_row(*cells)
     return table
