@@ -6,6 +6,8 @@ import re
 from pathlib import Path
 from typing import Any
 
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
 from cokitting.cell.setup import cell_setup
 from cokitting.execution import ExecutorEvent, Mode, WorkerChose, run_violations
 from cokitting.model import Agent
@@ -305,6 +307,16 @@ def said(supervisor: Any, verb: str) -> str:
     return found.group(1)
 
 
+def clicked(page: Any, selector: str) -> bool:
+    """Click ``selector`` if it can be clicked within a second: a button read as shown may
+    be hidden or disabled by the next view before the click lands."""
+    try:
+        page.click(selector, timeout=1000)
+    except PlaywrightTimeout:
+        return False
+    return True
+
+
 def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Path) -> None:
     """ "Robot, take it" gives the pick shown to the robot; "I'll take it" takes the robot's
     next one: each re-plans at once, and is in the store and the supervisor's events."""
@@ -324,7 +336,9 @@ def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Pa
             # and a kit may have none left once the robot has been given a pick.
             if "human" not in chosen and page.is_visible("#take"):
                 taken = page.inner_text("#take").removeprefix("I'll take ")
-                page.click("#take")  # the worker takes the robot's next pick
+                if not clicked(page, "#take"):  # the robot started the pick meanwhile
+                    token = ""
+                    continue
                 page.wait_for_function(
                     "t => { const b = document.getElementById('take');"
                     " return b.hidden || b.textContent !== `I'll take ${t}`; }",
@@ -335,7 +349,9 @@ def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Pa
                 continue
             if "robot" not in chosen and page.is_visible("#give"):
                 given = page.inner_text("#object")
-                page.click("#give")  # the robot takes the pick shown
+                if not clicked(page, "#give"):  # the screen changed meanwhile
+                    token = ""
+                    continue
                 page.wait_for_function(
                     "o => document.getElementById('object').textContent !== o "
                     "|| document.body.dataset.instruction !== 'pick'",
@@ -343,7 +359,8 @@ def test_the_workers_say_on_the_screen(page: Any, station: Station, tmp_path: Pa
                 )
                 chosen["robot"] = said(supervisor, "gave")
                 continue
-            page.click("#done")
+            if not clicked(page, "#done"):  # not to be pressed now: look again
+                token = ""
         supervisor.close()
         run_id = cell.cell.coordinator.run_id or 0
     stored = store.load(run_id)
