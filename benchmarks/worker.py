@@ -41,8 +41,14 @@ from cokitting.execution import (
 from cokitting.learning import HOUR, LearnedDurations, Prior, fit
 from cokitting.model import Agent, Instance, Schedule
 from cokitting.simulation.agents import SimulatedHuman, WorkState
+from cokitting.simulation.cluster import (
+    ClusterKind,
+    ClusterSpec,
+    TaskRunner,
+    default_workers,
+    open_runner,
+)
 from cokitting.simulation.experiment import VARIANTS, experiment
-from cokitting.simulation.parallel import default_workers
 from cokitting.simulation.run import StationRun, simulate
 from cokitting.simulation.worker_study import worker_study
 from cokitting.station import Station, default_station
@@ -354,7 +360,7 @@ SWEEP: dict[str, tuple[dict[str, object], ...]] = {
 }
 
 
-def sweep(station: Station, workers: int) -> None:
+def sweep(station: Station, runner: TaskRunner) -> None:
     """Online against offline, both on nominal plans (the thesis's comparison), as one field
     of the simulated worker moves away from `nominal` (3 cycles, 42 kits per variant)."""
     variants = [v for v in VARIANTS if v.name in ("online", "offline")]
@@ -373,7 +379,7 @@ def sweep(station: Station, workers: int) -> None:
     rows = []
     for change, label in points:
         profile = HumanProfile.model_validate({"profile": "nominal", **change})
-        result = experiment(with_worker(station, profile), variants=variants, workers=workers)
+        result = experiment(with_worker(station, profile), variants=variants, runner=runner)
         online, offline = result.metrics("online"), result.metrics("offline")
         medians = [
             change_percent(online.spread(index).median, offline.spread(index).median)
@@ -387,16 +393,16 @@ def sweep(station: Station, workers: int) -> None:
     )
 
 
-def study(station: Station, workers: int) -> None:
+def study(station: Station, runner: TaskRunner, workers: int) -> None:
     """The worker study at full size (`cokit study worker`), its table."""
     started = time.perf_counter()
-    result = worker_study(station, workers=workers)
+    result = worker_study(station, runner=runner)
     seconds = time.perf_counter() - started
     print(
         f"`cokit study worker`: {len(result.profiles)} profiles × "
         f"{len(result.shifts) // len(result.profiles)} shifts of "
         f"{result.kits} kits × {len(result.variants)} variants, {len(result.runs)} runs on "
-        f"{workers} cores in {seconds:.0f} s. Against offline-nominal; Δ on the nominal "
+        f"{workers} Dask workers in {seconds:.0f} s. Against offline-nominal; Δ on the nominal "
         "bounds; the error of the online-learned plans' D^h after 30 kits.\n"
     )
     rows = []
@@ -429,12 +435,16 @@ def main() -> None:
         replanning(station)
     with published("worker-convergence", publish):
         learning(station)
-    if "--sweep" in sys.argv:
-        with published("worker-sweep", publish):
-            sweep(station, default_workers())
-    if "--study" in sys.argv:
-        with published("worker-study", publish):
-            study(station, default_workers())
+    if "--sweep" not in sys.argv and "--study" not in sys.argv:
+        return
+    workers = default_workers()
+    with open_runner(ClusterSpec(ClusterKind.LOCAL, workers=workers)) as runner:
+        if "--sweep" in sys.argv:
+            with published("worker-sweep", publish):
+                sweep(station, runner)
+        if "--study" in sys.argv:
+            with published("worker-study", publish):
+                study(station, runner, workers)
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ from cokitting.learning import HOUR
 from cokitting.model import Agent, Instance
 from cokitting.scheduling import build_problem
 from cokitting.simulation.agents import WorkState
+from cokitting.simulation.cluster import TaskRunner
 from cokitting.simulation.experiment import (
     BASELINE,
     CycleRun,
@@ -188,14 +189,14 @@ def worker_study(
     seeds: int = SEEDS,
     seed: int = 0,
     variants: Sequence[WorkerVariant] = VARIANTS,
-    workers: int | None = None,
+    runner: TaskRunner | None = None,
     progress: Callable[[int, int], None] | None = None,
     on_run: Callable[[ExperimentRun], None] | None = None,
     store: str | None = None,
 ) -> WorkerStudy:
-    """Run every variant on every shift (profile and seed) over ``workers`` cores, in the
-    experiment's fan-out; ``store``: a database URL the runs are written into as they
-    happen (kind ``worker-study``, worker ``simulated-<profile>``)."""
+    """Run every variant on every shift (profile and seed), each run a task of ``runner``
+    (default: in this process) in the experiment's fan-out; ``store``: a database URL the
+    runs are written into as they happen (kind ``worker-study``, worker ``simulated-<profile>``)."""
     unknown = [p for p in profiles if p not in HUMAN_PROFILES]
     if unknown:
         raise ValueError(f"unknown profile(s) {unknown}; bundled: {', '.join(HUMAN_PROFILES)}")
@@ -249,7 +250,7 @@ def worker_study(
         station,
         tasks,
         study="worker study",
-        workers=workers,
+        runner=runner,
         store=store,
         progress=progress,
         on_run=on_run,
