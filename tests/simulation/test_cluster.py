@@ -7,6 +7,7 @@ import signal
 
 import pytest
 
+from cokitting.signals import exit_status
 from cokitting.simulation.cluster import (
     ClusterError,
     ClusterKind,
@@ -14,7 +15,6 @@ from cokitting.simulation.cluster import (
     Interrupted,
     TaskRunner,
     WorkerLostError,
-    exit_status,
     open_runner,
     raise_if_stopped,
     run_all,

@@ -45,7 +45,8 @@ def study_stops(url: str | None = None, *, unwritten: Path | None = None) -> Ite
     The store (at ``url``) keeps every run as far as it went, the runs under way marked so;
     a study that records no runs says that nothing was written to ``unwritten``."""
     from cokitting.cli.console import err
-    from cokitting.simulation.cluster import WorkerLostError, exit_status
+    from cokitting.signals import exit_status
+    from cokitting.simulation.cluster import WorkerLostError
 
     try:
         yield

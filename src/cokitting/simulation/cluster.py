@@ -74,11 +74,6 @@ class Interrupted(KeyboardInterrupt):
         self.signal = signum
 
 
-def exit_status(interrupt: KeyboardInterrupt) -> int:
-    """The exit status of a command stopped by ``interrupt``: 128 + its signal (130, 143)."""
-    return 128 + getattr(interrupt, "signal", signal.SIGINT)
-
-
 class ClusterKind(StrEnum):
     NONE = "none"  # in this process, one task after the other
     LOCAL = "local"  # a LocalCluster of processes on this machine, for the command's length
