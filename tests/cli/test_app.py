@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import sqlite3
 import subprocess
 import sys
 from importlib.metadata import version
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import pytest
 import typer
@@ -15,8 +16,15 @@ from typer.testing import CliRunner
 
 import cokitting
 from cokitting.cli import app
-from cokitting.cli.app import COMMANDS, command_group, load_command, old_spellings, positive
+from cokitting.cli.app import (
+    COMMANDS,
+    command_group,
+    load_command,
+    number_in,
+    old_spellings,
+)
 from cokitting.examples import example_text
+from cokitting.signals import Terminated
 
 runner = CliRunner()
 
@@ -107,11 +115,13 @@ def test_an_old_spelling_still_works_with_a_note_and_is_not_in_the_help() -> Non
     assert "--output" not in runner.invoke(demo, ["--help"]).stdout
 
 
-@pytest.mark.parametrize("text", ["0", "-1", "nan", "x"])
-def test_positive_refuses_what_is_not_more_than_zero(text: str) -> None:
+@pytest.mark.parametrize("text", ["0", "-1", "nan", "inf", "-inf", "11", "1e400", "x"])
+def test_a_number_option_refuses_what_is_not_finite_and_within_its_bounds(text: str) -> None:
+    parse = number_in(0, 10, above=True)
     with pytest.raises(ValueError):
-        positive(text)
-    assert positive("0.5") == 0.5
+        parse(text)
+    assert parse("0.5") == 0.5
+    assert parse(10.0) == 10.0
 
 
 @pytest.mark.parametrize(
@@ -133,3 +143,92 @@ def test_a_bad_choice_or_bound_exits_2_naming_the_option(args: list[str], named:
     assert result.exit_code == 2
     assert result.stdout == ""
     assert named in result.stderr
+
+
+def _one_error_line(result: Any) -> str:
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert lines[-1].startswith("error: "), result.stderr
+    assert [line for line in lines if "error" in line] == lines[-1:]
+    return lines[-1]
+
+
+def test_a_file_that_is_no_database_is_one_error_line(tmp_path: Path) -> None:
+    path = tmp_path / "runs.db"
+    path.write_text("garbage\n" * 200)
+    line = _one_error_line(runner.invoke(app, ["runs", "--db", f"sqlite:///{path}"]))
+    assert "file is not a database" in line
+
+
+def test_a_database_not_shaped_as_a_run_store_is_one_error_line(tmp_path: Path) -> None:
+    path = tmp_path / "runs.db"
+    with sqlite3.connect(path) as connection:
+        connection.execute("CREATE TABLE runs (x INTEGER)")
+    read = _one_error_line(runner.invoke(app, ["runs", "--db", f"sqlite:///{path}"]))
+    assert "not shaped as a run store" in read
+    write = _one_error_line(
+        runner.invoke(app, ["demo", "--kits", "1", "--db", f"sqlite:///{path}"])
+    )
+    assert "cannot open database" in write and "[SQL" not in write
+
+
+def test_a_read_only_store_is_one_error_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path / 'runs.db'}"
+    assert runner.invoke(app, ["demo", "--kits", "1", "--db", url]).exit_code == 0
+    read_only = f"sqlite:///file:{tmp_path / 'runs.db'}?mode=ro&uri=true"
+    line = _one_error_line(runner.invoke(app, ["demo", "--kits", "1", "--db", read_only]))
+    assert "readonly database" in line
+
+
+@pytest.mark.parametrize(("interrupt", "status"), [(Terminated, 143), (KeyboardInterrupt, 130)])
+def test_any_command_stopped_by_a_signal_exits_128_plus_it(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    interrupt: type[KeyboardInterrupt],
+    status: int,
+) -> None:
+    def stopped(*_: Any, **__: Any) -> None:
+        raise interrupt
+
+    monkeypatch.setattr("cokitting.cli.schedule.solve", stopped)
+    kit = tmp_path / "kit.json"
+    kit.write_text(example_text("kit8.json"))
+    result = runner.invoke(app, ["schedule", str(kit)])
+    assert result.exit_code == status
+    assert result.stderr.strip() == "interrupted"
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["robot-sim", "--speed", "nan"],
+        ["robot-sim", "--speed", "inf"],
+        ["robot-sim", "--speed", "1e6"],
+        ["schedule", "-", "--time-limit", "nan"],
+        ["demo", "--kits", "1000000"],
+        ["reba", "-", "--json"],
+    ],
+)
+def test_numeric_options_out_of_their_bounds_are_refused_by_name(args: list[str]) -> None:
+    result = runner.invoke(app, args, input='{"neck_twist": true}')
+    assert result.exit_code == 2
+    assert "Traceback" not in result.stderr
+    named = next((a for a in args if a.startswith("--") and a != "--json"), "neck_twist")
+    assert named in result.stderr
+
+
+def test_a_stored_plan_that_does_not_read_is_one_error_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "runs.db"
+    assert runner.invoke(app, ["demo", "--kits", "1", "--db", f"sqlite:///{path}"]).exit_code == 0
+    with sqlite3.connect(path) as connection:
+        connection.execute("UPDATE plans SET instance = json_set(instance, '$.alpha', 'yes')")
+    result = runner.invoke(app, ["report", "2", "--db", f"sqlite:///{path}"])
+    line = _one_error_line(result)
+    assert "run 2, kit 0, plan 0: alpha: Input should be a valid number" in line

@@ -1,6 +1,7 @@
 """The `cokit` application and what every command shares: its options, input errors, input.
 
-`cokit` starts at once: this module imports typer and click only. Each command module is
+`cokit` starts at once: this module imports typer and click only (and `cokitting.signals`,
+of the standard library). Each command module is
 imported when its command runs (or shows its help); until then the list of commands
 comes from `COMMANDS`. A command module imports what its command needs inside the command.
 """
@@ -8,8 +9,9 @@ comes from `COMMANDS`. A command module imports what its command needs inside th
 from __future__ import annotations
 
 import importlib
+import math
 import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +19,8 @@ from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 from typer.core import TyperCommand, TyperGroup
+
+from cokitting.signals import exit_status
 
 if TYPE_CHECKING:
     from typer._click import Command, Context, HelpFormatter  # the click that typer runs on
@@ -100,7 +104,17 @@ def load_command(name: str) -> Command:
 
 
 class LazyGroup(TyperGroup):
-    """The top-level group: it lists `COMMANDS` and loads a command when it is called."""
+    """The top-level group: it lists `COMMANDS` and loads a command when it is called; a
+    command stopped by Ctrl-C or SIGTERM exits with 130 or 143 (click would say 1)."""
+
+    def invoke(self, ctx: Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as interrupt:
+            from cokitting.cli.console import err
+
+            err.print("interrupted")
+            raise typer.Exit(exit_status(interrupt)) from None
 
     def list_commands(self, ctx: Context) -> list[str]:
         return list(COMMANDS)
@@ -175,12 +189,20 @@ ClusterOption = Annotated[
 ]
 
 
-def positive(value: str | float) -> float:
-    """An option's number that must be more than 0 (typer's ``min=`` allows the bound)."""
-    number = float(value)
-    if not number > 0:
-        raise ValueError(f"must be positive, got {value}")
-    return number
+def number_in(low: float, high: float, *, above: bool = False) -> Callable[[str | float], float]:
+    """An option's parser: a finite number from ``low`` to ``high``, or only more than ``low``
+    when ``above`` (typer's ``min=`` and ``max=`` let NaN through; these refuse it, and inf)."""
+
+    def parse(value: str | float) -> float:
+        number = float(value)
+        if not math.isfinite(number):
+            raise ValueError(f"must be a finite number, got {value}")
+        if (number <= low if above else number < low) or number > high:
+            lowest = f"more than {low:g}" if above else f"at least {low:g}"
+            raise ValueError(f"must be {lowest} and at most {high:g}, got {value}")
+        return number
+
+    return parse
 
 
 def fail(message: str, status: int = BAD_INPUT) -> NoReturn:
@@ -220,14 +242,16 @@ def _respell(args: list[str], renames: Mapping[str, str]) -> list[str]:
 
 
 def read_text(path: str) -> str:
-    """Read a file, or standard input for ``-``."""
-    if path == "-":
-        return sys.stdin.read()
+    """Read a UTF-8 file, or standard input for ``-``; anything else fails the command."""
+    from cokitting.documents import DecodeError, decode_text, read_text_file
+
     try:
-        with open(path, encoding="utf-8") as handle:
-            return handle.read()
-    except OSError as exc:
-        fail(f"{path}: {exc.strerror or exc}")
+        if path != "-":
+            return read_text_file(path)
+        stdin = getattr(sys.stdin, "buffer", None)
+        return sys.stdin.read() if stdin is None else decode_text(stdin.read())
+    except DecodeError as exc:
+        fail(f"{'<stdin>' if path == '-' else path}: {exc}")
 
 
 def station_of(path: Path | None) -> Station:
@@ -244,7 +268,9 @@ def station_of(path: Path | None) -> Station:
 def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
     """The run store at ``url`` (default $COKIT_DB, else SQLite), to read (it must exist) or
     to write (it is created if missing); one it cannot open fails the command."""
-    from cokitting.store import OpenMode, RunStore, StoreError
+    from sqlalchemy.exc import SQLAlchemyError
+
+    from cokitting.store import OpenMode, RunStore, StoreError, database_error
 
     try:
         store = RunStore(url, mode=OpenMode.WRITE if write else OpenMode.READ)
@@ -252,6 +278,13 @@ def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
         fail(str(exc))
     try:
         yield store
+    except StoreError as exc:  # a run that does not read
+        fail(str(exc))
+    except SQLAlchemyError as exc:
+        fail(
+            f"{store.url}: the run store cannot be used (read-only, or not shaped as a run "
+            f"store): {database_error(exc)}"
+        )
     finally:
         store.close()
 

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from cokitting.bounds import MAX_KIT_OBJECTS, MAX_KITS
 from cokitting.cli.app import (
     ClusterOption,
     DbOption,
@@ -24,6 +25,7 @@ from cokitting.cli.app import (
 )
 from cokitting.cli.worker import DurationsOption, WorkerModelOption
 from cokitting.execution import HumanRemaining, Mode
+from cokitting.signals import exit_status
 from cokitting.simulation.alpha_study import KIT_SIZES, KITS_PER_SIZE
 from cokitting.simulation.experiment import CYCLES, MIN_OBJECTS
 from cokitting.simulation.layout_study import EVALUATIONS, POPULATION
@@ -48,7 +50,7 @@ def simulate_command(
         Mode.ONLINE
     ),
     kits: Annotated[
-        int | None, typer.Option(min=1, help="Kits to make (default: the station's).")
+        int | None, typer.Option(min=1, max=MAX_KITS, help="Kits to make (default: the station's).")
     ] = None,
     seed: SeedOption = 0,
     as_json: Annotated[
@@ -104,9 +106,9 @@ def simulate_command(
                 learned_from=learned,
                 worker_model=started_from,
             )
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as interrupt:
             err.print("interrupted: the run keeps what it recorded")
-            raise typer.Exit(130) from None
+            raise typer.Exit(exit_status(interrupt)) from None
         if report is not None and store is not None and recorded.run_id is not None:
             write_run_report(store, recorded.run_id, report)
     if as_json:
@@ -194,8 +196,8 @@ def _sizes(text: str) -> tuple[int, ...]:
         sizes = tuple(int(s) for s in text.split(",") if s.strip())
     except ValueError:
         fail(f"--sizes: {text!r} is not a comma-separated list of kit sizes")
-    if not sizes or min(sizes) < 1:
-        fail(f"--sizes: {text!r}: give kit sizes of at least 1")
+    if not sizes or min(sizes) < 1 or max(sizes) > MAX_KIT_OBJECTS:
+        fail(f"--sizes: {text!r}: give kit sizes from 1 to {MAX_KIT_OBJECTS}")
     return sizes
 
 
@@ -203,7 +205,9 @@ def _sizes(text: str) -> tuple[int, ...]:
 def study_alpha_command(
     station_file: StationArgument = None,
     *,
-    kits: Annotated[int, typer.Option(min=1, help="Random kits per kit size.")] = KITS_PER_SIZE,
+    kits: Annotated[
+        int, typer.Option(min=1, max=MAX_KITS, help="Random kits per kit size.")
+    ] = KITS_PER_SIZE,
     sizes: Annotated[str, typer.Option(help="Kit sizes, comma-separated.")] = ",".join(
         map(str, KIT_SIZES)
     ),
@@ -273,9 +277,9 @@ def study_alpha_command(
 def study_experiment_command(
     station_file: StationArgument = None,
     *,
-    cycles: Annotated[int, typer.Option(min=1, help="Kitting cycles.")] = CYCLES,
+    cycles: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kitting cycles.")] = CYCLES,
     objects: Annotated[
-        int, typer.Option(min=1, help="Objects to pick per cycle, at least.")
+        int, typer.Option(min=1, max=MAX_KIT_OBJECTS, help="Objects to pick per cycle, at least.")
     ] = MIN_OBJECTS,
     seed: SeedOption = 0,
     cluster: ClusterOption = "local",
@@ -365,8 +369,10 @@ def study_worker_command(
             "for several (default: all).",
         ),
     ] = None,
-    kits: Annotated[int, typer.Option(min=1, help="Kits per shift.")] = KITS,
-    seeds: Annotated[int, typer.Option(min=1, help="Shifts per profile, one per seed.")] = SEEDS,
+    kits: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kits per shift.")] = KITS,
+    seeds: Annotated[
+        int, typer.Option(min=1, max=MAX_KITS, help="Shifts per profile, one per seed.")
+    ] = SEEDS,
     seed: SeedOption = 0,
     cluster: ClusterOption = "local",
     workers: WorkersOption = None,

@@ -7,9 +7,8 @@ worker for it), the kit orders, the executor's settings and the simulated agents
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Literal, Self
+from collections.abc import Callable, Mapping
+from typing import Annotated, Any, Literal, Self
 
 import numpy as np
 from pydantic import (
@@ -22,6 +21,24 @@ from pydantic import (
     model_validator,
 )
 
+from cokitting.bounds import (
+    MAX_HEIGHT_CM,
+    MAX_KIT_OBJECTS,
+    MAX_KITS,
+    MAX_RACK_METRES,
+    MAX_RACK_OBJECTS,
+    MAX_STATURE_CM,
+    MIN_STATURE_CM,
+    Flag,
+    Fraction,
+    Kilograms,
+    Number,
+    PickSeconds,
+    Strain,
+    TimeLimit,
+    WaitSeconds,
+    Whole,
+)
 from cokitting.ergonomics import ergonomic_function
 from cokitting.execution import (
     Distribution,
@@ -32,7 +49,7 @@ from cokitting.execution import (
     PlanDurations,
     Settings,
 )
-from cokitting.model import KitObject, ObjectId, order_cycle, remaining_objects
+from cokitting.model import InputError, KitObject, ObjectId, order_cycle, remaining_objects
 from cokitting.station.profiles import HumanProfile, RobotProfile
 from cokitting.station.slots import Slot, SlotTimes, moved_durations, place_objects, slot_problems
 
@@ -46,19 +63,8 @@ _STRAIN_ARGUMENTS = {"object_height_cm": "height", "load_kg": "weight"}
 _KIT_STREAM = 7
 
 
-class StationError(ValueError):
-    """A station that cannot be used; the message names every field that is wrong."""
-
-    def __init__(self, problems: Sequence[str], source: str | None = None) -> None:
-        self.problems = tuple(problems)
-        where = f"{source}: " if source else ""
-        super().__init__(where + "; ".join(self.problems))
-
-
-def _finite(value: float) -> float:
-    if not math.isfinite(value):
-        raise ValueError("must be a finite number")
-    return value
+class StationError(InputError):
+    """A station that cannot be used; the message names the fields that are wrong."""
 
 
 class Duration(BaseModel):
@@ -67,7 +73,7 @@ class Duration(BaseModel):
     model_config = _FROZEN
 
     distribution: Distribution = Distribution.LOGNORMAL
-    cv: float = Field(default=0.0, ge=0, le=3)
+    cv: Number = Field(default=0.0, ge=0, le=3)
 
     def model(self) -> DurationModel:
         return DurationModel(self.distribution, self.cv)
@@ -84,22 +90,19 @@ class RackObject(BaseModel):
     model_config = _FROZEN
 
     id: ObjectId
-    x: float = Field(ge=0)
-    height: float = Field(gt=0, le=300)
-    weight: float = Field(ge=0)
+    x: Number = Field(ge=0, le=MAX_RACK_METRES)
+    height: Number = Field(gt=0, le=MAX_HEIGHT_CM)
+    weight: Kilograms
     size: str = ""
-    human_duration: float = Field(gt=0)
-    robot_duration: float | None = Field(default=None, gt=0)
-    robot_can_pick: bool = True
-    strain: float | None = Field(default=None, ge=0)  # a measured score; else the function's
+    human_duration: PickSeconds
+    robot_duration: PickSeconds | None = None
+    robot_can_pick: Flag = True
+    strain: Strain | None = None  # a measured score; else the function's
     slot: str | None = None  # where it sits, on a rack with slots
-    before: tuple[ObjectId, ...] = ()  # the packing order, in every kit that holds both
+    before: tuple[ObjectId, ...] = Field(  # the packing order, in every kit that holds both
+        default=(), max_length=MAX_RACK_OBJECTS
+    )
     note: str = ""
-
-    @field_validator("x", "height", "weight", "human_duration", "robot_duration", "strain")
-    @classmethod
-    def _is_finite(cls, value: float | None) -> float | None:
-        return None if value is None else _finite(value)
 
     @model_validator(mode="after")
     def _robot_duration_when_pickable(self) -> Self:
@@ -127,7 +130,8 @@ class Rack(BaseModel):
 
     model_config = _FROZEN
 
-    length: float = Field(gt=0)  # metres, from the box end (x = 0) to the robot's end
+    #: metres, from the box end (x = 0) to the robot's end
+    length: Number = Field(gt=0, le=MAX_RACK_METRES)
     slots: tuple[Slot, ...] = ()
     pick_times: SlotTimes = SlotTimes()
 
@@ -141,7 +145,7 @@ class Worker(BaseModel):
     model_config = _FROZEN
 
     id: str = Field(default="worker", min_length=1, max_length=64, pattern=r"^\S(.*\S)?$")
-    height: float = Field(ge=100, le=250)  # cm
+    height: Number = Field(ge=MIN_STATURE_CM, le=MAX_STATURE_CM)  # cm
     hand: Literal["left", "right"] = "right"
     ergonomic_model: str = "thesis"  # a name of cokitting.ergonomics, or a function file
     durations: PlanDurations = PlanDurations.NOMINAL  # what the plans assume of the picks
@@ -152,9 +156,9 @@ class RandomKits(BaseModel):
 
     model_config = _FROZEN
 
-    count: int = Field(default=20, ge=1)
-    min_objects: int = Field(default=6, ge=1)
-    max_objects: int = Field(default=9, ge=1)
+    count: Whole = Field(default=20, ge=1, le=MAX_KITS)
+    min_objects: Whole = Field(default=6, ge=1, le=MAX_KIT_OBJECTS)
+    max_objects: Whole = Field(default=9, ge=1, le=MAX_KIT_OBJECTS)
 
     @model_validator(mode="after")
     def _ordered(self) -> Self:
@@ -168,7 +172,9 @@ class Kits(BaseModel):
 
     model_config = _FROZEN
 
-    orders: tuple[tuple[str, ...], ...] | None = None
+    orders: tuple[Annotated[tuple[str, ...], Field(max_length=MAX_KIT_OBJECTS)], ...] | None = (
+        Field(default=None, max_length=MAX_KITS)
+    )
     random: RandomKits | None = None
 
     @field_validator("orders", mode="before")
@@ -202,7 +208,7 @@ class SimulationConfig(BaseModel):
     robot: RobotProfile = RobotProfile(profile="nominal")
     human_remaining: HumanRemaining = HumanRemaining.ZERO
     solver: Literal["cpsat", "milp"] = "cpsat"
-    time_limit: float = Field(default=10.0, gt=0)
+    time_limit: TimeLimit = 10.0
 
 
 class Station(BaseModel):
@@ -213,10 +219,10 @@ class Station(BaseModel):
     name: str = Field(min_length=1)
     description: str = ""
     rack: Rack
-    objects: tuple[RackObject, ...] = Field(min_length=1)
+    objects: tuple[RackObject, ...] = Field(min_length=1, max_length=MAX_RACK_OBJECTS)
     worker: Worker
-    box_change_time: float = Field(ge=0)
-    alpha: float = Field(ge=0, le=1)
+    box_change_time: WaitSeconds
+    alpha: Fraction
     kits: Kits
     simulation: SimulationConfig = SimulationConfig()
 

@@ -46,6 +46,7 @@ from cokitting.store.store import (
     RunWriter,
     StoredRun,
     WorkerPicks,
+    database_error,
     default_url,
 )
 
@@ -91,6 +92,7 @@ __all__ = [
     "StoreError",
     "StoredRun",
     "WorkerPicks",
+    "database_error",
     "default_url",
     "describe",
 ]

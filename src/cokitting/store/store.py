@@ -51,7 +51,7 @@ from cokitting.execution import (
     RunMetrics,
 )
 from cokitting.execution.metrics import KitMetrics
-from cokitting.model import Agent, Instance, Schedule
+from cokitting.model import Agent, InputError, parse_instance, parse_schedule
 from cokitting.store.codec import (
     EntrySource,
     UnknownEntryError,
@@ -217,6 +217,12 @@ class StoredRun:
         return RunMetrics.of(self.kits)
 
 
+def database_error(error: SQLAlchemyError) -> str:
+    """The database's own one-line message for ``error``, without the SQL it ran."""
+    cause = getattr(error, "orig", None) or error
+    return str(cause).splitlines()[0] if str(cause) else type(cause).__name__
+
+
 def _select(table: type[Base], present: set[str] | None = None) -> Select[Any]:
     """Every column of ``table`` the store has (all of them when ``present`` is None)."""
     columns: Table = Base.metadata.tables[table.__tablename__]
@@ -249,7 +255,9 @@ class RunStore:
                 }
         except SQLAlchemyError as exc:
             self.engine.dispose()
-            raise StoreError(f"cannot open database {self._safe_url}: {exc}") from None
+            raise StoreError(
+                f"cannot open database {self._safe_url}: {database_error(exc)}"
+            ) from None
         if version is None:
             self.engine.dispose()
             raise StoreError(f"{self._safe_url} holds no run store")
@@ -771,12 +779,18 @@ def _executed_pick(row: RowMapping) -> ExecutedPick:
 
 
 def _plan_record(row: RowMapping) -> PlanRecord:
+    try:
+        instance = parse_instance(row["instance"])
+        schedule = parse_schedule(row["schedule"])
+    except InputError as exc:
+        where = f"run {row['run_id']}, kit {row['kit']}, plan {row['number']}"
+        raise StoreError(f"{where}: {exc}") from None
     return PlanRecord(
         kit=row["kit"],
         number=row["number"],
         time=row["time"],
         cause=Cause(row["cause"]),
-        instance=Instance.model_validate(row["instance"]),
-        schedule=Schedule.model_validate(row["schedule"]),
+        instance=instance,
+        schedule=schedule,
         fallback=row["fallback"],
     )
