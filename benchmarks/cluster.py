@@ -127,7 +127,7 @@ def budgets(station: Station, evaluations: list[int], seeds: int, kits: int) -> 
         f"batches of 8, seed 0, on 2 Dask workers; load average (1 min) {min(loads):.1f} to "
         f"{max(loads):.1f}. The held-out columns: the best layout against the station's own "
         f"on {seeds} other seeds (other kits, other draws of the worker). The expected-cost "
-        f"assignment CP-SAT starts from: Δ {start:+.1f} % "
+        f"assignment the search starts from: Δ {start:+.1f} % "
         "on the search's seeds.\n"
     )
     print(

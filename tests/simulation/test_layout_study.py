@@ -17,7 +17,7 @@ from cokitting.simulation.layout_study import (
     layout_study,
     neighbour,
 )
-from cokitting.station import default_station, parse_station, station_text
+from cokitting.station import Station, default_station, parse_station, station_text
 
 SMALL = {"evaluations": 4, "seeds": 1, "kits": 1, "population": 2, "seed": 3}
 
@@ -27,8 +27,7 @@ def small() -> LayoutStudy:
     return layout_study(default_station(), **SMALL)  # type: ignore[arg-type]
 
 
-def _fits(layout: dict[str, str]) -> bool:
-    station = default_station()
+def _fits(station: Station, layout: dict[str, str]) -> bool:
     slots = {s.id: s for s in station.rack.slots}
     sizes = {o.id: o.size for o in station.objects}
     return len(set(layout.values())) == len(layout) and all(
@@ -46,18 +45,28 @@ def test_every_move_keeps_each_object_in_a_free_slot_that_fits_it(seed: int, mov
         moved = neighbour(station, layout, rng)
         assert sum(a != b for a, b in zip(moved, layout, strict=True)) in (1, 2)
         layout = moved
-        assert _fits(dict(layout))
+        assert _fits(station, dict(layout))
 
 
-def test_the_starting_assignment_fits_and_expects_less_than_the_station() -> None:
+def test_the_starting_assignment_fits_and_no_move_lowers_its_expected_cost() -> None:
     station = default_station()
     orders = station.orders(10, seed=1)
     costs = expected_costs(station, orders)
     start = dict(expected_assignment(station, orders))
-    assert _fits(start) and list(start) == list(station.layout)
-    assert sum(costs[o, s] for o, s in start.items()) <= sum(
-        costs[o, s] for o, s in station.layout.items()
-    )
+    assert _fits(station, start) and list(start) == list(station.layout)
+
+    def cost(layout: dict[str, str]) -> float:
+        return sum(costs[o, s] for o, s in layout.items())
+
+    assert cost(start) <= cost(dict(station.layout))
+    free = {s.id for s in station.rack.slots} - set(start.values())
+    objects = list(start)
+    for i, a in enumerate(objects):
+        moves = [{**start, a: slot} for slot in free]
+        moves += [{**start, a: start[b], b: start[a]} for b in objects[i + 1 :]]
+        for moved in moves:
+            if _fits(station, moved):
+                assert cost(start) <= cost(moved) + 1e-9
 
 
 def test_a_small_search_keeps_the_best_it_evaluated_and_writes_a_station(
@@ -68,7 +77,7 @@ def test_a_small_search_keeps_the_best_it_evaluated_and_writes_a_station(
     assert small.found.cost == min(c for b in small.batches for c in b.costs)
     assert small.found.cost <= small.baseline.cost
     assert [b.best for b in small.batches] == sorted((b.best for b in small.batches), reverse=True)
-    assert small.best.layout == dict(small.found.layout) and _fits(small.best.layout)
+    assert small.best.layout == dict(small.found.layout) and _fits(small.station, small.best.layout)
     assert parse_station(station_text(small.best)) == small.best
     data = small.to_json()
     assert set(data) == {"baseline", "best", "evaluations", "layout"}

@@ -16,8 +16,8 @@ The search is a (μ + λ) evolution strategy: a population of layouts, evaluated
 time on the runner (each layout and seed a task); the best half of everything evaluated so
 far are the parents of the next batch, each child a parent with one to three random
 feasible moves (two objects swap slots that fit both, or an object moves to a free slot that
-fits it). It starts from the station's layout and from the assignment CP-SAT finds on the
-*expected* cost of a pick at each slot (a crude, myopic estimate: each object's share of
+fits it). It starts from the station's layout and from the assignment of least *expected*
+cost of a pick at each slot (a crude, myopic estimate: each object's share of
 the kits times ``α`` its pick time plus ``1 - α`` its strain, each over the rack's mean,
 halved for an object the robot can pick there, as if it took half of those picks). It stops
 after ``evaluations`` layouts, or at the first batch that would start after
@@ -181,26 +181,34 @@ def expected_costs(
 
 
 def expected_assignment(station: Station, orders: Sequence[tuple[str, ...]]) -> Layout:
-    """The layout of least expected cost (`expected_costs`), by CP-SAT: each object in one
-    slot that fits it, each slot holding at most one."""
-    from ortools.sat.python import cp_model  # noqa: PLC0415 (seconds to import: when used)
+    """The layout of least expected cost (`expected_costs`): each object in one slot that
+    fits it, each slot holding at most one. An assignment problem, solved exactly as a
+    minimum-cost flow (OR-Tools, milliseconds), so the same on every machine whatever its
+    speed; the station's layout if no assignment exists."""
+    from ortools.graph.python import min_cost_flow  # noqa: PLC0415 (seconds to import: when used)
 
     costs = expected_costs(station, orders)
-    model = cp_model.CpModel()
-    chosen = {pair: model.new_bool_var(f"{pair[0]}@{pair[1]}") for pair in costs}
-    for obj in station.layout:
-        model.add_exactly_one(v for (o, _), v in chosen.items() if o == obj)
-    for slot in station.rack.slots:
-        model.add_at_most_one(v for (_, s), v in chosen.items() if s == slot.id)
-    model.minimize(sum(round(1e6 * c) * chosen[pair] for pair, c in costs.items()))
-    solver = cp_model.CpSolver()
-    solver.parameters.num_workers = 1  # the same assignment on every machine
-    solver.parameters.max_time_in_seconds = 30.0
-    status = solver.solve(model)
-    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+    objects = list(station.layout)
+    slots = [s.id for s in station.rack.slots]
+    source, sink = len(objects) + len(slots), len(objects) + len(slots) + 1
+    flow = min_cost_flow.SimpleMinCostFlow()
+    for i in range(len(objects)):
+        flow.add_arc_with_capacity_and_unit_cost(source, i, 1, 0)
+    pairs = list(costs)
+    arcs = [
+        flow.add_arc_with_capacity_and_unit_cost(
+            objects.index(obj), len(objects) + slots.index(slot), 1, round(1e6 * costs[obj, slot])
+        )
+        for obj, slot in pairs
+    ]
+    for j in range(len(slots)):
+        flow.add_arc_with_capacity_and_unit_cost(len(objects) + j, sink, 1, 0)
+    flow.set_node_supply(source, len(objects))
+    flow.set_node_supply(sink, -len(objects))
+    if flow.solve() != flow.OPTIMAL:
         return tuple(station.layout.items())
-    placed = {o: s for (o, s), v in chosen.items() if solver.boolean_value(v)}
-    return tuple((obj, placed[obj]) for obj in station.layout)
+    placed = {o: s for (o, s), arc in zip(pairs, arcs, strict=True) if flow.flow(arc) == 1}
+    return tuple((obj, placed[obj]) for obj in objects)
 
 
 def neighbour(station: Station, layout: Layout, rng: np.random.Generator) -> Layout:
