@@ -49,10 +49,14 @@ system-packages:
 test: $(VENV)/.installed-test lint system-packages
 	$(BIN)/python -m pytest
 
-# The tests not marked slow, each property on a few examples, stopping at the first failure:
-# no lint, no browser, no subprocesses beyond a few. Not a substitute for `make test`.
+# The tests not marked slow, each property on a few examples, stopping at the first failure,
+# on $(QUICK_WORKERS) processes (pytest-xdist): no lint, no browser, no subprocesses beyond a
+# few. Not a substitute for `make test`. Bytecode is cached even where the environment says
+# not to (PYTHONDONTWRITEBYTECODE): else every process compiles src and tests again.
+QUICK_WORKERS ?= 2
 quick: $(VENV)/.installed-test
-	HYPOTHESIS_PROFILE=quick $(BIN)/python -m pytest -m "not slow" -x
+	PYTHONDONTWRITEBYTECODE= HYPOTHESIS_PROFILE=quick $(BIN)/python -m pytest -m "not slow" -x \
+		-n $(QUICK_WORKERS) --dist worksteal
 
 bench: $(VENV)/.installed-test system-packages
 	$(BIN)/python benchmarks/scheduler.py

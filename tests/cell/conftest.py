@@ -75,6 +75,7 @@ objects:
 """
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def station() -> Station:
+    """The test station, read once: a `Station` is frozen."""
     return parse_station(STATION, "test station")

@@ -1158,6 +1158,7 @@ def test_a_controller_restarted_mid_pick_over_sockets_is_resolved_by_the_supervi
     assert sim.picks_started == len(robot)  # the restarted controller made only these
 
 
+@pytest.mark.slow  # a whole kit over sockets in real time at speed 8
 def test_at_speed_8_the_robot_waits_above_the_box_until_it_is_changed(
     run: Any, fast_timing: DriverTiming, tmp_path: Path
 ) -> None:
@@ -1178,6 +1179,7 @@ def test_at_speed_8_the_robot_waits_above_the_box_until_it_is_changed(
     assert CellEvent.ROBOT_HOLDING in [n.kind for n in stored.notes]
 
 
+@pytest.mark.slow  # a whole kit over sockets in real time at speed 8
 def test_a_controller_of_version_1_gets_no_pick_before_the_box_is_changed(
     run: Any, fast_timing: DriverTiming, tmp_path: Path
 ) -> None:

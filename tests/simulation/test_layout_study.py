@@ -23,8 +23,14 @@ SMALL = {"evaluations": 4, "seeds": 1, "kits": 1, "population": 2, "seed": 3}
 
 
 @pytest.fixture(scope="module")
-def small() -> LayoutStudy:
-    return layout_study(default_station(), **SMALL)  # type: ignore[arg-type]
+def bundled() -> Station:
+    """The bundled station, read once for the module (a `Station` is frozen)."""
+    return default_station()
+
+
+@pytest.fixture(scope="module")
+def small(bundled: Station) -> LayoutStudy:
+    return layout_study(bundled, **SMALL)  # type: ignore[arg-type]
 
 
 def _fits(station: Station, layout: dict[str, str]) -> bool:
@@ -37,15 +43,16 @@ def _fits(station: Station, layout: dict[str, str]) -> bool:
 
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(1, 30))
-def test_every_move_keeps_each_object_in_a_free_slot_that_fits_it(seed: int, moves: int) -> None:
-    station = default_station()
+def test_every_move_keeps_each_object_in_a_free_slot_that_fits_it(
+    bundled: Station, seed: int, moves: int
+) -> None:
     rng = np.random.default_rng(seed)
-    layout = tuple(station.layout.items())
+    layout = tuple(bundled.layout.items())
     for _ in range(moves):
-        moved = neighbour(station, layout, rng)
+        moved = neighbour(bundled, layout, rng)
         assert sum(a != b for a, b in zip(moved, layout, strict=True)) in (1, 2)
         layout = moved
-        assert _fits(station, dict(layout))
+        assert _fits(bundled, dict(layout))
 
 
 def test_the_starting_assignment_fits_and_no_move_lowers_its_expected_cost() -> None:

@@ -26,7 +26,7 @@ from cokitting.store import (
 NOW = 1_700_000_000.0
 
 
-@pytest.fixture(params=["sqlite", "postgresql"])
+@pytest.fixture(params=["sqlite", pytest.param("postgresql", marks=pytest.mark.slow)])
 def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[RunStore]:
     if request.param == "sqlite":
         url = f"sqlite:///{tmp_path / 'runs.db'}"
