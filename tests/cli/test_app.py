@@ -178,7 +178,7 @@ def test_a_read_only_store_is_one_error_line(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     url = f"sqlite:///{tmp_path / 'runs.db'}"
-    assert runner.invoke(app, ["demo", "--kits", "1", "--db", url]).exit_code == 0
+    assert runner.invoke(app, ["simulate", "--kits", "1", "--db", url]).exit_code == 0
     read_only = f"sqlite:///file:{tmp_path / 'runs.db'}?mode=ro&uri=true"
     line = _one_error_line(runner.invoke(app, ["demo", "--kits", "1", "--db", read_only]))
     assert "readonly database" in line
@@ -226,7 +226,8 @@ def test_a_stored_plan_that_does_not_read_is_one_error_line(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     path = tmp_path / "runs.db"
-    assert runner.invoke(app, ["demo", "--kits", "1", "--db", f"sqlite:///{path}"]).exit_code == 0
+    made = runner.invoke(app, ["simulate", "--kits", "1", "--db", f"sqlite:///{path}"])
+    assert made.exit_code == 0  # runs 1 (the human alone) and 2, without a report
     with sqlite3.connect(path) as connection:
         connection.execute("UPDATE plans SET instance = json_set(instance, '$.alpha', 'yes')")
     result = runner.invoke(app, ["report", "2", "--db", f"sqlite:///{path}"])
