@@ -8,7 +8,6 @@ from enum import StrEnum
 
 from cokitting.model import Instance, Schedule
 from cokitting.scheduling.baseline import human_only
-from cokitting.scheduling.cpsat import solve_cpsat
 from cokitting.scheduling.deadline import Deadline
 from cokitting.scheduling.problem import Problem, build_problem
 from cokitting.scheduling.solution import Solution, to_schedule
@@ -30,7 +29,9 @@ DEFAULT_TIME_LIMIT = 10.0
 
 
 def backend(solver: SolverName | str) -> Backend:
-    """The backend named ``solver``; HiGHS is imported only when the MILP is asked for."""
+    """The backend named ``solver``, imported when it is first asked for: OR-Tools (and the
+    pandas it imports) or HiGHS cost a second of start-up that a command which does not
+    solve, such as ``cokit cell --help``, should not pay."""
     try:
         name = SolverName(solver)
     except ValueError:
@@ -41,6 +42,8 @@ def backend(solver: SolverName | str) -> Backend:
         from cokitting.scheduling.milp import solve_milp  # noqa: PLC0415 (HiGHS on demand)
 
         return solve_milp
+    from cokitting.scheduling.cpsat import solve_cpsat  # noqa: PLC0415 (OR-Tools on demand)
+
     return solve_cpsat
 
 
