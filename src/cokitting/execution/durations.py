@@ -26,13 +26,6 @@ class Distribution(StrEnum):
     FIXED = "fixed"
 
 
-class PlanDurations(StrEnum):
-    """What the plans assume of each pick's duration."""
-
-    NOMINAL = "nominal"  # the station's D^h and D^r
-    LEARNED = "learned"  # learned from the worker's recorded picks (cokitting.learning)
-
-
 #: Below this survival probability the exact conditional mean loses its digits.
 _TINY_SURVIVAL = 1e-12
 

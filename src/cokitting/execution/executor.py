@@ -33,8 +33,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from enum import StrEnum
 
+from cokitting.execution.choices import HumanRemaining, Mode
 from cokitting.execution.durations import (
     DurationEstimates,
     DurationModel,
@@ -102,19 +102,6 @@ class SolverPlanner:
 
 #: The scheduler's default backend, started from the previous plan.
 default_planner: Planner = SolverPlanner()
-
-
-class Mode(StrEnum):
-    HUMAN = "human"
-    OFFLINE = "offline"
-    ONLINE = "online"
-
-
-class HumanRemaining(StrEnum):
-    """The human's remaining time assumed at a robot-triggered re-plan."""
-
-    ZERO = "zero"  # the thesis's assumption
-    EXPECTED = "expected"  # E[D - e | D > e] of the human's duration distribution
 
 
 class ExecutionError(RuntimeError):
