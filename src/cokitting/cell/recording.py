@@ -23,12 +23,11 @@ from dataclasses import dataclass
 
 from sqlalchemy.exc import OperationalError
 
+from cokitting.cell.defaults import DEFAULT_STORE_PATIENCE
 from cokitting.store import LogEntry, RunStatus, RunWriter
 
 log = logging.getLogger(__name__)
 
-#: How long the store may refuse the run's writes before the run is failed [s].
-DEFAULT_STORE_PATIENCE = 30.0
 #: How long one write waits for the database's write lock before it is tried again [s].
 LOCK_WAIT = 0.25
 #: The first wait before a write is tried again, and the longest [s].

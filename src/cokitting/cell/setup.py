@@ -4,19 +4,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from cokitting.cell.defaults import (
+    DEFAULT_PRESS_GUARD,
+    DEFAULT_ROBOT_TIMEOUT,
+    DEFAULT_STORE_PATIENCE,
+)
 from cokitting.cell.protocol import valid_object_id
 from cokitting.cell.rack import RackLayout, RackSlot
-from cokitting.cell.recording import DEFAULT_STORE_PATIENCE
 from cokitting.cell.robot_sim import Reachable
 from cokitting.execution import Kit, Mode, PlanDurations, Settings
 from cokitting.learning import LearnedDurations, WorkerDocument, document, starting_model
 from cokitting.station import Station, StationError
 from cokitting.store import RunConfig
-
-#: After an instruction appears, a press is taken for a bounce or a double press this long.
-DEFAULT_PRESS_GUARD = 0.5
-#: How long the robot may be out of reach before the kit is planned without it [s].
-DEFAULT_ROBOT_TIMEOUT = 10.0
 
 
 @dataclass(frozen=True)

@@ -20,8 +20,11 @@ from cokitting.bounds import (
     MAX_SPEED_FACTOR,
     MAX_TIME_LIMIT_SECONDS,
 )
-from cokitting.cell.recording import DEFAULT_STORE_PATIENCE
-from cokitting.cell.setup import DEFAULT_PRESS_GUARD, DEFAULT_ROBOT_TIMEOUT
+from cokitting.cell.defaults import (
+    DEFAULT_PRESS_GUARD,
+    DEFAULT_ROBOT_TIMEOUT,
+    DEFAULT_STORE_PATIENCE,
+)
 from cokitting.cli.app import DbOption, StationArgument, commands, fail, number_in, station_of
 from cokitting.cli.console import err, out
 from cokitting.cli.worker import DurationsOption, WorkerModelOption

@@ -12,22 +12,15 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
-from cokitting.execution import (
-    INDICES,
-    KitMetrics,
-    KitRecord,
-    KitStart,
-    PlanRecord,
-    Record,
-    RunMetrics,
-    change_percent,
-)
+if TYPE_CHECKING:  # imported where used: a command's --help imports none of them
+    from rich.table import Table
+
+    from cokitting.execution import KitRecord, Record, RunMetrics
 
 #: Results go to stdout; progress, notes and errors to stderr.
 out = Console(highlight=False, soft_wrap=True)
@@ -47,6 +40,8 @@ class KitLog:
     replans: int = field(default=0)
 
     def record(self, record: Record, /) -> None:
+        from cokitting.execution import KitRecord, KitStart, PlanRecord
+
         match record:
             case KitStart():
                 self.replans = 0
@@ -56,6 +51,8 @@ class KitLog:
                 self._kit_done(record)
 
     def _kit_done(self, kit: KitRecord) -> None:
+        from cokitting.execution import KitMetrics
+
         m = KitMetrics.of(kit)
         robot = len(kit.picks) - m.human_picks
         self.console.print(
@@ -69,6 +66,10 @@ class KitLog:
 
 def summary_table(title: str, metrics: RunMetrics, baseline: RunMetrics | None) -> Table:
     """The run's indices, against the human-only baseline."""
+    from rich.table import Table
+
+    from cokitting.execution import INDICES, change_percent
+
     table = Table(title=title)
     for column in ("index", "this run", "human only", "change", "weighted median"):
         table.add_column(column, justify="left" if column == "index" else "right")
@@ -108,6 +109,14 @@ def _mean_total_strain(metrics: RunMetrics) -> float:
 @contextmanager
 def progress_bar(label: str, *, transient: bool = True) -> Iterator[Callable[[int, int], None]]:
     """A progress bar on stderr, fed ``(done, total)``: the library's progress callback."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
     with Progress(
         TextColumn(label),
         BarColumn(),
