@@ -62,7 +62,7 @@ COMMANDS: dict[str, Entry] = {
     ),
     "runs": Entry("simulate", "List the stored runs, newest first."),
     "report": Entry("simulate", "Write the self-contained HTML report of a stored run."),
-    "study": Entry("simulate", "The studies of chapter 5 on a station.", group="study_app"),
+    "study": Entry("study", "The studies of chapter 5 on a station.", group="study_app"),
     "worker": Entry(
         "worker", "The worker's learned durations: show them, export them.", group="worker_app"
     ),
