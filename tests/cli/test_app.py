@@ -31,16 +31,18 @@ runner = CliRunner()
 #: What `cokit --help` and `cokit schedule` must not import: the web server, the figures,
 #: the database.
 HEAVY = ("fastapi", "uvicorn", "matplotlib", "sqlalchemy")
+#: What no command's help imports either: the solvers, and the pandas OR-Tools imports.
+SOLVERS = ("ortools", "highspy", "pandas")
 
 
-def imported_by(*args: str, cwd: Path) -> list[str]:
-    """Run `cokit ARGS` in a fresh interpreter; which of `HEAVY` it imported."""
+def imported_by(*args: str, cwd: Path, of: tuple[str, ...] = HEAVY) -> list[str]:
+    """Run `cokit ARGS` in a fresh interpreter; which of the modules ``of`` it imported."""
     script = (
         "import json, sys\n"
         "from cokitting.cli import main\n"
         f"sys.argv = ['cokit', *{list(args)!r}]\n"
         "try:\n    main()\nexcept SystemExit:\n    pass\n"
-        f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]), file=sys.stderr)\n"
+        f"print(json.dumps([m for m in {of!r} if m in sys.modules]), file=sys.stderr)\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", script],
@@ -63,6 +65,30 @@ def test_help_and_schedule_import_neither_the_web_server_nor_figures_nor_the_dat
     assert imported_by("--help", cwd=tmp_path) == []
     assert imported_by("schedule", str(kit), cwd=tmp_path) == []
     assert imported_by("schedule", str(kit), "--json", cwd=tmp_path) == []
+
+
+def every_help() -> list[list[str]]:
+    """The arguments of every command's help: each top-level command's, each group's
+    commands'."""
+    helps = [["--help"]]
+    for name in COMMANDS:
+        helps.append([name, "--help"])
+        for sub in getattr(load_command(name), "commands", {}):
+            helps.append([name, sub, "--help"])
+    return helps
+
+
+@pytest.mark.slow
+def test_no_help_imports_a_solver_the_web_server_figures_or_the_database(
+    tmp_path: Path,
+) -> None:
+    imported: dict[str, list[str]] = {}
+    for args in every_help():
+        # the studies' defaults are their modules', and those import the run store
+        heavy = tuple(m for m in HEAVY if args[0] != "study" or m != "sqlalchemy")
+        imported[" ".join(args)] = imported_by(*args, cwd=tmp_path, of=heavy + SOLVERS)
+    assert len(imported) > len(COMMANDS)
+    assert {args: modules for args, modules in imported.items() if modules} == {}
 
 
 def test_help_lists_every_command_with_how_its_own_help_begins() -> None:
