@@ -8,6 +8,7 @@ import contextlib
 import logging
 import signal
 import sys
+import threading
 from collections.abc import Coroutine
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -238,6 +239,7 @@ async def _serve(
         say_if_nominal(coordinator.learned, cell.setup.worker, cell.setup.station)
     out.print(f"worker's screen: {cell.url}/")
     out.print(f"supervisor:      {cell.url}/supervisor")
+    _import_the_solver(planner)
     if coordinator.snapshot().awaiting_start:
         err.print("the kit starts when the worker presses START on the screen")
     try:
@@ -249,6 +251,26 @@ async def _serve(
                 await _until(stop, cell.serve_forever())
     finally:
         await cell.close()
+
+
+def _import_the_solver(planner: Planner) -> None:
+    """Import the planner's backend on a thread of its own, now that the screens are up.
+
+    OR-Tools (and the pandas it imports) take about a second, under load several; the
+    worker's instruction does not wait for them, and by the time the worker confirms it
+    the first plan finds them imported. (A failed import is tried again by that plan,
+    which says why.)"""
+    from cokitting.execution import SolverPlanner
+    from cokitting.scheduling import backend
+
+    if not isinstance(planner, SolverPlanner):
+        return
+
+    def load() -> None:
+        with contextlib.suppress(Exception):
+            backend(planner.solver)
+
+    threading.Thread(target=load, name="import the solver", daemon=True).start()
 
 
 async def _until(stop: asyncio.Event, awaitable: Coroutine[Any, Any, None]) -> None:
