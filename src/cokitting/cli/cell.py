@@ -256,10 +256,11 @@ async def _serve(
 def _import_the_solver(planner: Planner) -> None:
     """Import the planner's backend on a thread of its own, now that the screens are up.
 
-    OR-Tools (and the pandas it imports) take about a second, under load several; the
-    worker's instruction does not wait for them, and by the time the worker confirms it
-    the first plan finds them imported. (A failed import is tried again by that plan,
-    which says why.)"""
+    OR-Tools (and the pandas it imports) take a quarter of a second of CPU, more than a
+    second on a loaded machine; the worker's instruction does not wait for them, and by
+    the time the worker confirms it the first plan finds them imported. (A failed import
+    is tried again by that plan, which says why.) Not a daemon: a cell stopped at once
+    waits for the import to end rather than stop the interpreter under it."""
     from cokitting.execution import SolverPlanner
     from cokitting.scheduling import backend
 
@@ -270,7 +271,7 @@ def _import_the_solver(planner: Planner) -> None:
         with contextlib.suppress(Exception):
             backend(planner.solver)
 
-    threading.Thread(target=load, name="import the solver", daemon=True).start()
+    threading.Thread(target=load, name="import the solver").start()
 
 
 async def _until(stop: asyncio.Event, awaitable: Coroutine[Any, Any, None]) -> None:
