@@ -22,6 +22,11 @@ from cokitting.station.config import Station, StationError
 DEFAULT_STATION = "default.yaml"
 
 
+#: libyaml's loader where PyYAML was built with it (a station is read by every command that
+#: takes one; the pure-Python loader is several times slower), which also bounds nesting.
+LOADER: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def _line_of(root: yaml.Node | None, loc: Sequence[int | str]) -> int | None:
     """The 1-based line of the YAML node at a pydantic location, as far as it goes; None for
     the whole file (a check across fields, whose message names them)."""
@@ -46,8 +51,7 @@ def _line_of(root: yaml.Node | None, loc: Sequence[int | str]) -> int | None:
 def parse_station(text: str, source: str | None = None) -> Station:
     """Validate YAML text into a `Station`, or raise `StationError`."""
     try:
-        data: Any = yaml.safe_load(text)
-        root = yaml.compose(text)
+        data: Any = yaml.load(text, Loader=LOADER)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         where = f"line {mark.line + 1}: " if mark is not None else ""
@@ -62,6 +66,7 @@ def parse_station(text: str, source: str | None = None) -> Station:
         station = Station.model_validate(data)
     except ValidationError as exc:
         problems = []
+        root = yaml.compose(text, Loader=LOADER)  # the fields' lines, needed only here
         for loc, problem in located_problems(exc, data):
             line = _line_of(root, loc)
             problems.append(f"line {line}: {problem}" if line else problem)
