@@ -216,6 +216,34 @@ def test_the_cell_against_the_robot_simulator_command(
     assert sorted(p.object for p in stored.picks) == ["1", "3", "6", "8"]
 
 
+@pytest.mark.parametrize(
+    ("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "sigterm"]
+)
+def test_a_signal_stops_the_robot_simulator_command_with_its_status(
+    station_file: Path,
+    processes: list[subprocess.Popen[str]],
+    signum: signal.Signals,
+    status: int,
+) -> None:
+    robot = subprocess.Popen(
+        [*COKIT, "robot-sim", str(station_file), "--port", "0"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    processes.append(robot)
+    port = int(_read_until(robot, r"simulator on 127\.0\.0\.1:(\d+)").group(1))
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as controller:
+        controller.sendall(b"PING 1\n")
+        assert controller.recv(1)  # a link is up (the simulator answers: no HELLO yet)
+        robot.send_signal(signum)
+        _, errors = robot.communicate(timeout=30)
+    assert robot.returncode == status, errors
+    assert f"stopped by {signum.name}" in errors and "Traceback" not in errors
+
+
 def _confirm(client: httpx.Client, count: int | None) -> None:
     """Confirm instructions as they come: ``count`` of them, or until the run is over (the
     cell, told to exit when done, then stops serving). As the supervisor, answer that a
@@ -253,9 +281,19 @@ def _until_a_pick_is_stored(db: str, seconds: float = 60) -> None:
 
 
 @pytest.mark.slow
-def test_ctrl_c_mid_kit_then_the_run_resumes(
-    station_file: Path, tmp_path: Path, processes: list[subprocess.Popen[str]]
+@pytest.mark.parametrize(
+    ("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "sigterm"]
+)
+def test_a_signal_mid_kit_stops_the_cell_then_the_run_resumes_at_once(
+    station_file: Path,
+    tmp_path: Path,
+    processes: list[subprocess.Popen[str]],
+    signum: signal.Signals,
+    status: int,
 ) -> None:
+    """Ctrl-C and SIGTERM alike: the cell exits 128 + the signal, its run left running in
+    the store with the stop noted (naming the signal) and its lease given up, and the next
+    `cokit cell` resumes it without waiting for the lease to run out."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     db = f"sqlite:///{tmp_path / 'runs.db'}"
     command = [*COKIT, "cell", str(station_file), "--port", "0", "--db", db,
@@ -269,13 +307,19 @@ def test_ctrl_c_mid_kit_then_the_run_resumes(
     ) as client:
         _confirm(client, 1)  # the box change: object 1, the human's alone, is left to pick
     _until_a_pick_is_stored(db)  # the robot's, meanwhile
-    first.send_signal(signal.SIGINT)
+    first.send_signal(signum)
     _, errors = first.communicate(timeout=30)
-    assert first.returncode == 0, errors
+    assert first.returncode == status, errors
+    assert f"stopped by {signum.name}: run 1 stays in the store" in errors
+    assert "Traceback" not in errors
     with RunStore(db) as store:
         [summary] = store.runs()
-        before = store.load(summary.id).picks
+        stopped = store.load(summary.id)
+        assert store.lease(summary.id, time.time()) is None
+    before = stopped.picks
     assert summary.status == RunStatus.RUNNING and before
+    [note] = [n for n in stopped.notes if n.kind == CellEvent.COORDINATOR_STOPPED]
+    assert describe(note) == f"coordinator stopped by {signum.name}: the run can be resumed"
     second = subprocess.Popen(
         [*command, "--speed", "4"],
         stdout=subprocess.PIPE,

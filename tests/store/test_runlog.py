@@ -78,6 +78,7 @@ EXAMPLES: list[Any] = [
     CoordinatorStartedNote(0.01, 0, run=7),
     CoordinatorResumedNote(30.0, 1, picks=9),
     CoordinatorStoppedNote(29.0, 1),
+    CoordinatorStoppedNote(29.5, 1, signal="SIGTERM"),
     PressIgnoredNote(3.0, 0, PressSource.BUTTON, PressResult.TOO_SOON),
     RobotJobNote(0.6, 0, 3, "bin-7"),
     RobotRenumberedNote(0.7, 0, 42, "bin-7"),

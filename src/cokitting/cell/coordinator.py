@@ -355,8 +355,9 @@ class Coordinator:
         await self._inputs.put(_Wake())
         self._publish()
 
-    async def close(self) -> None:
-        """Stop; a run not finished stays in the store, to be resumed."""
+    async def close(self, stopped_by: str = "") -> None:
+        """Stop; a run not finished stays in the store, to be resumed, its note naming the
+        signal ``stopped_by`` (SIGINT, SIGTERM) if one stopped it."""
         async with self._feeding:  # let a decision under way be carried out
             for handle in (*self._timers.values(), self._robot_timer, self._lease_timer):
                 if handle is not None:
@@ -371,7 +372,7 @@ class Coordinator:
         self._tasks.clear()
         await self.link.close()
         if self.writer is not None and not self._over:
-            self._note(CoordinatorStoppedNote(*self._stamp()))
+            self._note(CoordinatorStoppedNote(*self._stamp(), signal=stopped_by))
         if self.writer is not None:
             await asyncio.to_thread(self.writer.close, self.setup.store_patience)
         await asyncio.to_thread(self._release_lease)

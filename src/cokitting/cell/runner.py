@@ -235,14 +235,16 @@ class LiveCell:
         assert self._serving is not None
         await asyncio.shield(self._serving)
 
-    async def close(self) -> None:
+    async def close(self, stopped_by: str = "") -> None:
+        """Stop serving, then the coordinator (``stopped_by``: the signal that stopped the
+        cell, for its note), the link and the simulator."""
         if self.server is not None:
             self.server.should_exit = True
         if self._serving is not None:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._serving
         if self.coordinator is not None:
-            await self.coordinator.close()
+            await self.coordinator.close(stopped_by)
         elif self.driver is not None:
             await self.driver.close()
         if self.simulator is not None:

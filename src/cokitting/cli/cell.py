@@ -157,6 +157,7 @@ def cell_command(
     from cokitting.cell.setup import cell_setup, reachable
     from cokitting.cli.worker import chosen_durations, read_worker_model
     from cokitting.execution import SolverPlanner
+    from cokitting.signals import status_of
     from cokitting.station import StationError
     from cokitting.store import RunStore, StoreError
 
@@ -196,9 +197,12 @@ def cell_command(
     )
     planner = SolverPlanner(station.simulation.solver, time_limit)
     _log_to_stderr(verbose)
-    with contextlib.suppress(KeyboardInterrupt):
-        asyncio.run(_serve(setup, options, store, planner, exit_when_done))
-    store.close()
+    try:
+        stopped = asyncio.run(_serve(setup, options, store, planner, exit_when_done))
+    finally:
+        store.close()
+    if stopped is not None:
+        raise typer.Exit(status_of(stopped))
 
 
 async def _serve(
@@ -207,45 +211,57 @@ async def _serve(
     store: RunStore,
     planner: Planner,
     exit_when_done: bool,
-) -> None:
-    """Serve until every kit is done (and then, unless told to exit, until stopped). Ctrl-C
-    and SIGTERM stop the cell cleanly: an unfinished run stays in the store, to resume. A
-    start that cannot be (the port taken, the robot out of reach, the run driven by another
-    coordinator) says why in one line and leaves no run behind."""
+) -> signal.Signals | None:
+    """Serve until every kit is done (and then, unless told to exit, until stopped); the
+    signal that stopped the cell, if one did. Ctrl-C and SIGTERM stop it cleanly: an
+    unfinished run stays in the store, its stop noted with the signal and its lease given
+    up, for the next `cokit cell` to resume at once. A start that cannot be (the port taken,
+    the robot out of reach, the run driven by another coordinator) says why in one line and
+    leaves no run behind."""
     from cokitting.cell.runner import CellStartError, EmbeddedRobot, LiveCell
+    from cokitting.signals import LoopStop
 
-    stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(signum, stop.set)
+    signals = LoopStop()
+    signals.install()
+    stop = signals.stopped
     cell = LiveCell(setup, options, store, planner)
     try:
-        await cell.start()
-    except CellStartError as exc:
-        fail(str(exc))
-    assert cell.coordinator is not None
-    coordinator = cell.coordinator
-    what = f"resumed run {cell.resumed}" if cell.resumed else f"run {coordinator.run_id}"
-    robot = cell.options.robot
-    where = "the embedded simulator" if isinstance(robot, EmbeddedRobot) else robot
-    err.print(f"live cell: {what}, {len(cell.setup.kits)} kits, robot: {where}")
-    if coordinator.learned is not None:
-        from cokitting.cli.worker import say_if_nominal
+        try:
+            await cell.start()
+        except CellStartError as exc:
+            fail(str(exc))
+        assert cell.coordinator is not None
+        coordinator = cell.coordinator
+        what = f"resumed run {cell.resumed}" if cell.resumed else f"run {coordinator.run_id}"
+        robot = cell.options.robot
+        where = "the embedded simulator" if isinstance(robot, EmbeddedRobot) else robot
+        err.print(f"live cell: {what}, {len(cell.setup.kits)} kits, robot: {where}")
+        if coordinator.learned is not None:
+            from cokitting.cli.worker import say_if_nominal
 
-        say_if_nominal(coordinator.learned, cell.setup.worker, cell.setup.station)
-    out.print(f"worker's screen: {cell.url}/")
-    out.print(f"supervisor:      {cell.url}/supervisor")
-    if coordinator.snapshot().awaiting_start:
-        err.print("the kit starts when the worker presses START on the screen")
-    try:
-        await _until(stop, cell.wait())
-        if coordinator.finished.is_set() and not stop.is_set():
-            _summary(coordinator)
-            if not exit_when_done:
-                err.print("the run is over; the screens stay up until Ctrl-C")
-                await _until(stop, cell.serve_forever())
+            say_if_nominal(coordinator.learned, cell.setup.worker, cell.setup.station)
+        out.print(f"worker's screen: {cell.url}/")
+        out.print(f"supervisor:      {cell.url}/supervisor")
+        if coordinator.snapshot().awaiting_start:
+            err.print("the kit starts when the worker presses START on the screen")
+        try:
+            await _until(stop, cell.wait())
+            if coordinator.finished.is_set() and not stop.is_set():
+                _summary(coordinator)
+                if not exit_when_done:
+                    err.print("the run is over; the screens stay up until Ctrl-C")
+                    await _until(stop, cell.serve_forever())
+        finally:
+            await cell.close(signals.name)
+        if signals.signum is not None:
+            left = (
+                f": run {coordinator.run_id} stays in the store, the next `cokit cell` resumes it"
+            )
+            done = coordinator.finished.is_set()
+            err.print(f"stopped by {signals.name}{'' if done else left}", markup=False)
+        return signals.signum
     finally:
-        await cell.close()
+        signals.uninstall()
 
 
 async def _until(stop: asyncio.Event, awaitable: Coroutine[Any, Any, None]) -> None:
@@ -291,15 +307,32 @@ def robot_sim_command(
     faults; status; quit."""
     from cokitting.cell.robot_sim import RobotSimulator
     from cokitting.cell.setup import reachable
+    from cokitting.signals import status_of
 
     station = station_of(station_file)
     simulator = RobotSimulator(reachable(station), station.rack.length, time_scale=1 / speed)
     _log_to_stderr(True)
-    with contextlib.suppress(KeyboardInterrupt):
-        asyncio.run(_robot_console(simulator, host, port))
+    stopped = asyncio.run(_robot_console(simulator, host, port))
+    if stopped is not None:
+        err.print(f"stopped by {stopped.name}", markup=False)
+        raise typer.Exit(status_of(stopped))
 
 
-async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> None:
+async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> signal.Signals | None:
+    """Listen and take console commands until ``quit`` or a signal (Ctrl-C, SIGTERM),
+    which closes the link first; the signal, if one stopped it."""
+    from cokitting.signals import LoopStop
+
+    signals = LoopStop()
+    signals.install()
+    try:
+        await _console(simulator, host, port, signals.stopped)
+    finally:
+        signals.uninstall()
+    return signals.signum
+
+
+async def _console(simulator: RobotSimulator, host: str, port: int, stop: asyncio.Event) -> None:
     try:
         address = await simulator.start(host, port)
     except OSError as exc:
@@ -310,7 +343,6 @@ async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> Non
         "status · quit"
     )
     loop = asyncio.get_running_loop()
-    stop = asyncio.Event()
 
     def command() -> None:
         line = sys.stdin.readline()

@@ -102,11 +102,13 @@ class CoordinatorResumedNote:
 
 @dataclass(frozen=True)
 class CoordinatorStoppedNote:
-    """The coordinator stopped with the run unfinished: it can be resumed."""
+    """The coordinator stopped with the run unfinished: it can be resumed. ``signal`` names
+    the signal that stopped it (SIGINT, SIGTERM), if one did."""
 
     kind: ClassVar[CellEvent] = CellEvent.COORDINATOR_STOPPED
     time: float
     kit: int
+    signal: str = ""
 
 
 @dataclass(frozen=True)
@@ -313,8 +315,9 @@ def describe(entry: LogEntry) -> str:
         case CoordinatorResumedNote(picks=picks, taken_from=taken_from):
             taken = f", taken over from {taken_from}" if taken_from else ""
             return f"coordinator resumed the run: {picks} recorded picks kept{taken}"
-        case CoordinatorStoppedNote():
-            return "coordinator stopped: the run can be resumed"
+        case CoordinatorStoppedNote(signal=signal):
+            by = f" by {signal}" if signal else ""
+            return f"coordinator stopped{by}: the run can be resumed"
         case PressIgnoredNote(source=source, result=result):
             return f"{source.value} press ignored: {_PRESS_RESULTS[result]}"
         case RobotJobNote(job=job, object=object_id):
