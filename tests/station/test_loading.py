@@ -12,11 +12,14 @@ from hypothesis import strategies as st
 from cokitting.model import KitObject
 from cokitting.station import Station, StationError, load_station, parse_station
 from cokitting.station.loading import default_station_text
+from cokitting.station.slots import SlotTimes
 from hostile_input import hostile_texts, json_values, mutated, refused_or_accepted, written
 
-#: The default station with a few objects (every field kind is there), kits of 2 to 3.
+#: The default station with a few objects (every field kind is there: its slots and their
+#: pick times too), kits of 2 to 3.
 STATION: dict[str, Any] = yaml.safe_load(default_station_text())
 STATION["objects"] = STATION["objects"][:6]
+STATION["rack"]["pick_times"] = SlotTimes().model_dump()
 STATION["kits"] = {"random": {"count": 2, "min_objects": 2, "max_objects": 3}}
 FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -66,3 +69,48 @@ def test_a_yaml_boolean_is_not_a_number() -> None:
     text = yaml.safe_dump(STATION).replace("alpha: 0.8", "alpha: yes")
     with pytest.raises(StationError, match="alpha: Input should be a valid number"):
         parse_station(text)
+
+
+def _slot(**change: Any) -> dict[str, Any]:
+    slots = [{**STATION["rack"]["slots"][0], **change}, *STATION["rack"]["slots"][1:]]
+    return {"rack": {**STATION["rack"], "slots": slots}}
+
+
+def _times(agent: str, **change: Any) -> dict[str, Any]:
+    times = STATION["rack"]["pick_times"]
+    return {"rack": {**STATION["rack"], "pick_times": {**times, agent: {**times[agent], **change}}}}
+
+
+SLOT = r"rack\.slots\[0\] \(id 'A1-30'\)"
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        (_slot(x="0.15"), rf"{SLOT}\.x: Input should be a valid number"),
+        (_slot(x=True), rf"{SLOT}\.x: Input should be a valid number"),
+        (_slot(x=1e308), rf"{SLOT}\.x: Input should be less than or equal to 100"),
+        (_slot(height=float("nan")), rf"{SLOT}\.height: Input should be a finite number"),
+        (_slot(height=float("inf")), rf"{SLOT}\.height: Input should be a finite number"),
+        (_slot(robot_reach="yes"), rf"{SLOT}\.robot_reach: Input should be a valid boolean"),
+        (_slot(robot_reach=1), rf"{SLOT}\.robot_reach: Input should be a valid boolean"),
+        (_slot(sizes="9x9x14"), rf"{SLOT}\.sizes: Input should be a valid tuple"),
+        (_slot(sizes=[]), rf"{SLOT}\.sizes: Tuple should have at least 1 item"),
+        (_slot(shelf=2), rf"{SLOT}\.shelf: unknown field"),
+        (_slot(id=5), r"rack\.slots\[0\] \(id '5'\)\.id: Input should be a valid string"),
+        (_times("human", base=True), r"rack\.pick_times\.human\.base: Input should be a valid"),
+        (_times("human", base=1e308), r"rack\.pick_times\.human\.base: Input should be less"),
+        (_times("robot", per_metre="1"), r"rack\.pick_times\.robot\.per_metre: Input should"),
+        (_times("robot", per_metre=1e6), r"rack\.pick_times\.robot\.per_metre: Input should"),
+        (_times("human", low=float("inf")), r"rack\.pick_times\.human\.low: Input should be"),
+        (_times("human", per_kg=float("nan")), r"rack\.pick_times\.human\.per_kg: Input"),
+        (_times("robot", light_kg=-1), r"rack\.pick_times\.robot\.light_kg: Input should be"),
+        (_times("human", slope=1), r"rack\.pick_times\.human\.slope: unknown field"),
+    ],
+)
+def test_a_slot_or_pick_time_of_a_wrong_type_or_beyond_physics_is_refused_by_name(
+    change: dict[str, Any], named: str
+) -> None:
+    with pytest.raises(StationError, match=named) as refused:
+        parse_station(yaml.safe_dump({**STATION, **change}))
+    assert "\n" not in str(refused.value)

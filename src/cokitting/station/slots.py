@@ -23,28 +23,44 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any, Self
+from typing import Annotated, Any, Self
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from cokitting.bounds import (
+    MAX_HEIGHT_CM,
+    MAX_LOAD_KG,
+    MAX_PICK_SECONDS,
+    MAX_RACK_METRES,
+    MAX_RACK_OBJECTS,
+    Flag,
+    Kilograms,
+    Number,
+    PickSeconds,
+)
 
 _FROZEN = ConfigDict(frozen=True, extra="forbid")
+#: The longest slot id, rack name or box size.
+_MAX_NAME = 64
 #: Durations are kept to the millisecond.
 _DIGITS = 3
 
 
 class PickTimes(BaseModel):
-    """One agent's pick duration as a function of where the object sits (module docstring)."""
+    """One agent's pick duration as a function of where the object sits (module docstring).
+    Each term alone stays within an hour over the whole rack, every height and load
+    (`cokitting.bounds`); a pick their sum makes longer is refused at the object."""
 
     model_config = _FROZEN
 
-    base: float = Field(gt=0)  # s: at the agent's end of the rack, in the comfortable band
-    per_metre: float = Field(ge=0)  # s/m along the rack from the agent's end
-    low: float = Field(gt=0)  # cm: below this height, bending
-    high: float = Field(gt=0)  # cm: above this height, stretching
-    per_cm_low: float = Field(ge=0)  # s/cm below ``low``
-    per_cm_high: float = Field(ge=0)  # s/cm above ``high``
-    per_kg: float = Field(default=0.0, ge=0)  # s/kg above ``light_kg``
-    light_kg: float = Field(default=2.0, ge=0)
+    base: PickSeconds  # s: at the agent's end of the rack, in the comfortable band
+    per_metre: Number = Field(ge=0, le=MAX_PICK_SECONDS / MAX_RACK_METRES)  # s/m from the end
+    low: Number = Field(gt=0, le=MAX_HEIGHT_CM)  # cm: below this height, bending
+    high: Number = Field(gt=0, le=MAX_HEIGHT_CM)  # cm: above this height, stretching
+    per_cm_low: Number = Field(ge=0, le=MAX_PICK_SECONDS / MAX_HEIGHT_CM)  # s/cm below ``low``
+    per_cm_high: Number = Field(ge=0, le=MAX_PICK_SECONDS / MAX_HEIGHT_CM)  # s/cm above ``high``
+    per_kg: Number = Field(default=0.0, ge=0, le=MAX_PICK_SECONDS / MAX_LOAD_KG)  # s/kg above
+    light_kg: Kilograms = 2.0  # ``light_kg``
 
     @model_validator(mode="after")
     def _band(self) -> Self:
@@ -88,20 +104,15 @@ class Slot(BaseModel):
 
     model_config = _FROZEN
 
-    id: str = Field(min_length=1)
-    rack: str = ""  # which rack of the station (for drawing it)
-    x: float = Field(ge=0)  # m from the box end
-    height: float = Field(gt=0, le=300)  # cm, the shelf
-    sizes: tuple[str, ...] = Field(min_length=1)  # the box sizes that fit
-    robot_reach: bool = True  # whether the robot reaches it
+    id: str = Field(min_length=1, max_length=_MAX_NAME)
+    rack: str = Field(default="", max_length=_MAX_NAME)  # which rack of the station (drawn)
+    x: Number = Field(ge=0, le=MAX_RACK_METRES)  # m from the box end
+    height: Number = Field(gt=0, le=MAX_HEIGHT_CM)  # cm, the shelf
+    sizes: tuple[Annotated[str, Field(max_length=_MAX_NAME)], ...] = Field(  # the box sizes
+        min_length=1, max_length=MAX_RACK_OBJECTS
+    )
+    robot_reach: Flag = True  # whether the robot reaches it
     note: str = ""
-
-    @field_validator("x", "height")
-    @classmethod
-    def _is_finite(cls, value: float) -> float:
-        if not math.isfinite(value):
-            raise ValueError("must be a finite number")
-        return value
 
     def fits(self, size: str) -> bool:
         return size in self.sizes
@@ -112,7 +123,7 @@ class _SlottedRack(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="ignore")
 
-    length: float = Field(gt=0)
+    length: Number = Field(gt=0, le=MAX_RACK_METRES)
     slots: tuple[Slot, ...]
     pick_times: SlotTimes = SlotTimes()
 
