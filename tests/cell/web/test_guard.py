@@ -6,7 +6,10 @@ from __future__ import annotations
 import asyncio
 import json
 import socket
+import time
 from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -16,7 +19,7 @@ from hypothesis import strategies as st
 
 from cokitting.cell.setup import cell_setup
 from cokitting.cell.views import WorkerView
-from cokitting.cell.web.guard import MAX_BODY_BYTES, Busy, Gate, allowed_hosts
+from cokitting.cell.web.guard import MAX_BODY_BYTES, MAX_STREAMS, Busy, Gate, allowed_hosts
 from cokitting.execution import Mode
 from cokitting.station import parse_station
 from cokitting.store import RunStore
@@ -243,3 +246,88 @@ def test_a_gate_lets_a_few_in_queues_a_few_and_refuses_the_rest() -> None:
         assert entered == [1, 2] and not gate.full
 
     asyncio.run(scenario())
+
+
+class _Stream:
+    """An event stream read off a raw socket, as a screen's browser holds one."""
+
+    def __init__(self, url: str, path: str) -> None:
+        address = httpx.URL(url)
+        assert address.host is not None and address.port is not None
+        self.socket = socket.create_connection((address.host, address.port), timeout=30)
+        host = f"{address.host}:{address.port}"
+        self.socket.sendall(f"GET {path} HTTP/1.1\r\nHost: {host}\r\n\r\n".encode())
+        self.seen = b""
+
+    def next_event(self) -> None:
+        """Read until one more event's data has come."""
+        start = self.seen.count(b"data: ")
+        while self.seen.count(b"data: ") == start:
+            chunk = self.socket.recv(65536)
+            assert chunk, "the stream was closed"
+            self.seen += chunk
+
+    def close(self) -> None:
+        self.socket.close()
+
+
+@contextmanager
+def _streams(url: str, count: int) -> Iterator[list[_Stream]]:
+    """``count`` event streams, each served (its first view received), until the block ends."""
+    with ExitStack() as stack:
+        streams = []
+        for k in range(count):
+            stream = _Stream(url, "/api/events" if k % 2 else "/api/supervisor/events")
+            stack.callback(stream.close)
+            streams.append(stream)
+        for stream in streams:
+            stream.next_event()
+            assert stream.seen.startswith(b"HTTP/1.1 200"), stream.seen[:80]
+        yield streams
+
+
+def test_the_streams_beyond_the_cap_are_refused_and_the_workers_press_still_served(
+    tmp_path: Path,
+) -> None:
+    """Over real HTTP, against a served cell: with `MAX_STREAMS` screens open, one more
+    stream gets a 503 that says why and when to ask again, while the worker's press is
+    accepted and every open screen still gets the views; once they close, a stream is
+    served again."""
+    station = parse_station(STATION, "test station")
+    setup = cell_setup(station, Mode.ONLINE, kits=1, press_guard=0.0, autostart=True)
+    store = RunStore(f"sqlite:///{tmp_path / 'runs.db'}")
+    with (
+        CellThread(setup, station, store, speed=4.0) as cell,
+        httpx.Client(base_url=cell.url, timeout=30) as client,
+    ):
+        with _streams(cell.url, MAX_STREAMS) as streams:
+            for path in ("/api/events", "/api/supervisor/events"):
+                refused = client.get(path)
+                assert refused.status_code == 503
+                assert refused.headers["Retry-After"] == "1"
+                assert refused.json() == {"detail": "too many event streams at once: try again"}
+            assert _press(client) == "accepted"
+            for stream in streams:
+                stream.next_event()
+        deadline = time.monotonic() + 30
+        while True:  # the server lets a stream go once it sees its screen gone
+            with client.stream("GET", "/api/events") as again:
+                if again.status_code == 200:
+                    break
+            assert time.monotonic() < deadline, "no stream served after the screens closed"
+            time.sleep(0.1)
+
+
+def _press(client: httpx.Client) -> str:
+    """Press "done" on the worker's instruction as soon as there is one; the result."""
+    deadline = time.monotonic() + 30
+    while True:
+        view = worker_view(client)
+        if view.token is not None:
+            answer = client.post("/api/done", json={"token": view.token})
+            assert answer.status_code == 200, answer.text
+            result: str = answer.json()["result"]
+            if result == "accepted" or time.monotonic() > deadline:
+                return result
+        assert time.monotonic() < deadline, "no instruction to confirm"
+        time.sleep(0.02)
