@@ -12,6 +12,9 @@ import pytest
 from hypothesis import settings
 
 from cokitting.scheduling import BACKENDS
+from postgres_server import postgres_url
+
+__all__ = ["postgres_url"]  # a fixture of the whole suite
 
 #: Fixtures that start a server or a browser of their own: a test that takes one is slow.
 SLOW_FIXTURES = frozenset({"postgres_url", "browser_context"})

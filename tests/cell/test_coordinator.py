@@ -1273,24 +1273,59 @@ sys.stdin.readline()
 connection.execute("ROLLBACK")
 print("released", flush=True)
 """
+#: PostgreSQL's: every table a run's records go to, for longer than a write waits for it.
+PG_LOCKER = """
+import psycopg, sys
+with psycopg.connect(sys.argv[1]) as connection:
+    connection.execute(
+        "LOCK TABLE runs, kits, plans, picks, events, metrics IN ACCESS EXCLUSIVE MODE"
+    )
+    print("locked", flush=True)
+    sys.stdin.readline()
+    connection.rollback()
+print("released", flush=True)
+"""
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def locked_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """A run store another process can lock: SQLite's file, or a throw-away PostgreSQL."""
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'runs.db'}"
+    url: str = request.getfixturevalue("postgres_url")
+    return url
+
+
+def refusal(url: str) -> str:
+    """What the database says of a write it refuses while the lock is held, in one line."""
+    if url.startswith("sqlite"):
+        return "database is locked"
+    return "canceling statement due to lock timeout"  # the statement quoted after: not said
 
 
 @contextlib.asynccontextmanager
-async def store_locked(path: Path) -> AsyncIterator[Callable[[], Any]]:
-    """The store's write lock held by another process; the block gets what releases it."""
-    locker = await asyncio.create_subprocess_exec(
-        sys.executable, "-c", LOCKER, str(path), stdin=PIPE, stdout=PIPE
+async def store_locked(url: str) -> AsyncIterator[Callable[[], Any]]:
+    """The store's write lock held by another process (SQLite's database lock; on
+    PostgreSQL, every table of the runs ``IN ACCESS EXCLUSIVE MODE``); the block gets what
+    releases it."""
+    backend, _, rest = url.partition("://")
+    if backend == "sqlite":
+        locker, target = LOCKER, rest.removeprefix("/")
+    else:
+        locker, target = PG_LOCKER, f"postgresql://{rest}"  # the URL psycopg takes
+    process = await asyncio.create_subprocess_exec(
+        sys.executable, "-c", locker, target, stdin=PIPE, stdout=PIPE
     )
-    assert locker.stdin is not None and locker.stdout is not None
-    assert (await locker.stdout.readline()).strip() == b"locked"
+    assert process.stdin is not None and process.stdout is not None
+    assert (await process.stdout.readline()).strip() == b"locked"
 
     async def release() -> None:
-        assert locker.stdin is not None and locker.stdout is not None
-        if locker.returncode is None:
-            locker.stdin.write(b"\n")
-            await locker.stdin.drain()
-            assert (await locker.stdout.readline()).strip() == b"released"
-            await locker.wait()
+        assert process.stdin is not None and process.stdout is not None
+        if process.returncode is None:
+            process.stdin.write(b"\n")
+            await process.stdin.drain()
+            assert (await process.stdout.readline()).strip() == b"released"
+            await process.wait()
 
     try:
         yield release
@@ -1321,18 +1356,17 @@ async def worker_goes_on(cell: FakeCell, presses: int) -> list[str | None]:
 
 @pytest.mark.slow
 def test_a_store_locked_by_another_process_delays_the_records_and_loses_none(
-    run: Any, station: Station, tmp_path: Path
+    run: Any, station: Station, locked_url: str
 ) -> None:
     """The run goes on while another process holds the store's lock (the worker's screen
     says so in plain words); once it is released, every record is stored, once, in order."""
-    path = tmp_path / "runs.db"
-    store = RunStore(f"sqlite:///{path}")
+    store = RunStore(locked_url)
     setup = setup_of(station, Mode.HUMAN, kits=2)
 
     async def scenario() -> tuple[int, list[str | None]]:
         async with fake_cell(setup, store) as cell:
             await cell.confirm()  # the box change, stored
-            async with store_locked(path) as release:
+            async with store_locked(locked_url) as release:
                 shown = await worker_goes_on(cell, 3)
                 await until_said(cell, "Recording is delayed")
                 assert cell.view.instruction == Instruction.PICK  # still at work
@@ -1342,7 +1376,7 @@ def test_a_store_locked_by_another_process_delays_the_records_and_loses_none(
             assert "Recording is delayed" not in cell.view.message
             await play(cell)
             said = " ".join(cell.coordinator.supervisor_view().events)
-            assert "the run store refuses to record for now (database is locked)" in said
+            assert f"the run store refuses to record for now ({refusal(locked_url)}):" in said
             assert "the run store records again" in said
             assert cell.coordinator.run_id is not None
             return cell.coordinator.run_id, shown
@@ -1361,16 +1395,15 @@ def test_a_store_locked_by_another_process_delays_the_records_and_loses_none(
 
 @pytest.mark.slow
 def test_a_store_locked_for_longer_than_the_patience_fails_the_run_keeping_its_records(
-    run: Any, station: Station, tmp_path: Path
+    run: Any, station: Station, locked_url: str
 ) -> None:
-    path = tmp_path / "runs.db"
-    store = RunStore(f"sqlite:///{path}")
+    store = RunStore(locked_url)
     setup = setup_of(station, Mode.HUMAN, store_patience=0.5)
 
     async def scenario() -> int:
         async with fake_cell(setup, store) as cell:
             await cell.confirm()  # the box change, stored
-            async with store_locked(path):
+            async with store_locked(locked_url):
                 await worker_goes_on(cell, 1)
                 await until_said(cell, "Stop: the run store could not record what happened.")
                 assert cell.view.instruction == Instruction.FAULT
@@ -1379,7 +1412,7 @@ def test_a_store_locked_for_longer_than_the_patience_fails_the_run_keeping_its_r
 
     stored = store.load(run(scenario()))
     assert stored.summary.status == RunStatus.FAILED
-    assert "database is locked" in stored.summary.note
+    assert refusal(locked_url) in stored.summary.note and "\n" not in stored.summary.note
     assert "for more than 0.5 s" in stored.summary.note
     assert len(stored.picks) == 1  # the pick made while the store was locked, stored after
     [fault] = [n for n in stored.notes if isinstance(n, FaultNote)]

@@ -66,6 +66,13 @@ class _Job:
             writer.fail(self.end[1], status=self.end[0])
 
 
+def _refusal(error: OperationalError) -> str:
+    """What the database said, in one line: its first (PostgreSQL's next lines quote the
+    statement, which is for the log, not for the screens)."""
+    said = str(error.orig) if error.orig is not None else str(error)
+    return said.strip().splitlines()[0] if said.strip() else type(error).__name__
+
+
 class PatientWriter:
     """A `RunWriter` that never blocks its caller: entries are queued and written in order
     by a thread of its own; ``report`` hears every change of `StoreState` (from that
@@ -178,7 +185,7 @@ class PatientWriter:
                 now = time.monotonic()
                 first_refusal = now if first_refusal is None else first_refusal
                 delayed = max(now - first_refusal, 1e-6)
-                problem = str(exc.orig) if exc.orig is not None else str(exc)
+                problem = _refusal(exc)
                 failed = self.state.failed or delayed > self.patience
                 self._set(StoreState(self._jobs.qsize(), delayed, problem, failed))
                 if self._closing.wait(delay):  # closing: try again soon, not at the backoff's

@@ -1,4 +1,5 @@
-"""A throw-away PostgreSQL server for the store's tests, when the machine has one installed.
+"""A throw-away PostgreSQL server for the tests of the store (and of the live cell on it),
+when the machine has one installed: the ``postgres_url`` fixture (tests/conftest.py).
 
 `make test` installs Debian's postgresql when it runs as root (as CI does). The server's
 binaries are looked for on PATH, then in Debian's /usr/lib/postgresql/VERSION/bin. Where
