@@ -1273,6 +1273,9 @@ sys.stdin.readline()
 connection.execute("ROLLBACK")
 print("released", flush=True)
 """
+#: How long a coordinator may take to stop while the store is locked [s]: its patience
+#: with the records held, then a lock wait for the lease, with room for a loaded machine.
+SECONDS_TO_STOP = 20.0
 #: PostgreSQL's: every table a run's records go to, for longer than a write waits for it.
 PG_LOCKER = """
 import psycopg, sys
@@ -1294,6 +1297,35 @@ def locked_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
         return f"sqlite:///{tmp_path / 'runs.db'}"
     url: str = request.getfixturevalue("postgres_url")
     return url
+
+
+@pytest.mark.slow
+def test_a_coordinator_stops_while_the_store_is_locked_without_waiting_for_it(
+    run: Any, station: Station, locked_url: str
+) -> None:
+    """Stopped (Ctrl-C, SIGTERM) while another process holds the store's lock, the
+    coordinator does not wait for the lock to clear (on PostgreSQL a write would wait for
+    ever): its records are held for the patience, then counted lost, and its lease, that
+    it cannot give up, runs out."""
+    store = RunStore(locked_url)
+    setup = setup_of(station, Mode.HUMAN, store_patience=0.5)
+
+    async def scenario() -> int:
+        link, time = FakeRobotLink(), ManualTime()
+        coordinator = Coordinator(setup, link, store, PLANNER, time_source=time)
+        await coordinator.start()
+        await coordinator.settled()
+        cell = FakeCell(coordinator, link, time, store)
+        await cell.confirm()  # the box change, stored
+        async with store_locked(locked_url):
+            await worker_goes_on(cell, 1)
+            await asyncio.wait_for(coordinator.close(), SECONDS_TO_STOP)
+        assert coordinator.run_id is not None
+        return coordinator.run_id
+
+    stored = store.load(run(scenario()))
+    assert stored.summary.status == RunStatus.RUNNING  # to resume
+    assert [p.object for p in stored.picks] == []  # the pick made while locked was lost
 
 
 def refusal(url: str) -> str:

@@ -99,3 +99,16 @@ def test_an_error_trying_again_cannot_cure_fails_at_once() -> None:
     assert states[-1].failed and "UNIQUE constraint failed" in states[-1].problem
     assert flaky.attempts == 1
     assert writer.close(0.1) == 1
+
+
+def test_a_refusal_is_said_in_the_databases_first_line_never_its_statement() -> None:
+    said = "canceling statement due to lock timeout\nLINE 1: INSERT INTO events (run_id, ...\n"
+    error = OperationalError("INSERT INTO events", {}, Exception(said))
+    states: list[StoreState] = []
+    flaky = FlakyWriter(error)
+    writer = PatientWriter(flaky, patience=60.0, report=states.append)  # type: ignore[arg-type]
+    writer.record(1)
+    while not states:
+        threading.Event().wait(0.01)
+    assert states[0].problem == "canceling statement due to lock timeout"
+    assert writer.close(0.1) == 1

@@ -6,9 +6,11 @@ import subprocess
 import sys
 import threading
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+from sqlalchemy import create_engine
 
 from cokitting.execution import Mode
 from cokitting.store import (
@@ -21,6 +23,7 @@ from cokitting.store import (
     RunConfig,
     RunKind,
     RunStore,
+    StoreError,
 )
 
 NOW = 1_700_000_000.0
@@ -71,6 +74,40 @@ def test_a_run_is_driven_by_one_coordinator_until_its_lease_runs_out(store: RunS
     store.release_lease(run, second)
     assert store.lease(run, NOW + 20) is None
     assert store.acquire_lease(run, first, NOW + 21, 10.0) is None  # free: taken at once
+
+
+@contextmanager
+def runs_locked(store: RunStore) -> Iterator[None]:
+    """Another connection holds the lock the lease needs (SQLite's write lock; PostgreSQL's
+    table of the runs, in access exclusive mode) for the block."""
+    engine = create_engine(store.engine.url)
+    try:
+        with engine.connect() as locker:
+            if engine.dialect.name == "sqlite":
+                locker.exec_driver_sql("BEGIN IMMEDIATE")
+            else:
+                locker.exec_driver_sql("LOCK TABLE runs IN ACCESS EXCLUSIVE MODE")
+            yield
+            locker.rollback()
+    finally:
+        engine.dispose()
+
+
+def test_a_lease_told_how_long_to_wait_for_the_lock_fails_in_one_line(store: RunStore) -> None:
+    """A coordinator's heartbeat and release wait for another's lock no longer than asked
+    (PostgreSQL's own wait is for ever), and say why in one line, never the statement."""
+    holder = owner("first")
+    run = live_run(store, holder)
+    with runs_locked(store):
+        for attempt in (
+            lambda: store.renew_lease(run, holder, NOW + 1, 10.0, lock_wait=0.1),
+            lambda: store.release_lease(run, holder, lock_wait=0.1),
+        ):
+            with pytest.raises(StoreError, match="the run store failed over a lease") as failed:
+                attempt()
+            assert "\n" not in str(failed.value) and "SELECT" not in str(failed.value)
+    store.release_lease(run, holder, lock_wait=0.1)  # the lock cleared: given up
+    assert store.lease(run, NOW + 1) is None
 
 
 def test_the_lease_of_a_coordinator_that_is_gone_is_taken_at_once(store: RunStore) -> None:

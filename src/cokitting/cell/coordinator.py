@@ -537,11 +537,14 @@ class Coordinator:
             return
         try:
             await asyncio.to_thread(
-                self.store.renew_lease,
-                self.writer.run_id,
-                self.owner,
-                self.time_source.time(),
-                self.lease_seconds,
+                functools.partial(
+                    self.store.renew_lease,
+                    self.writer.run_id,
+                    self.owner,
+                    self.time_source.time(),
+                    self.lease_seconds,
+                    lock_wait=LOCK_WAIT,
+                )
             )
         except LeaseLostError as exc:
             self._leased = False
@@ -549,8 +552,8 @@ class Coordinator:
             self._set_fault("another coordinator took this run over", detail=str(exc))
             self._publish()
             return
-        except StoreError:  # the store is down for now: try again, and say so in the log
-            log.exception("could not renew the lease of run %s", self.writer.run_id)
+        except StoreError as exc:  # the store is down or locked for now: try again
+            log.warning("could not renew the lease of run %s: %s", self.writer.run_id, exc)
         self._arm_lease()
 
     def _release_lease(self) -> None:
@@ -558,9 +561,9 @@ class Coordinator:
             return
         self._leased = False
         try:
-            self.store.release_lease(self.writer.run_id, self.owner)
-        except StoreError:
-            log.exception("could not give up the lease of run %s", self.writer.run_id)
+            self.store.release_lease(self.writer.run_id, self.owner, lock_wait=LOCK_WAIT)
+        except StoreError as exc:  # it runs out, or goes with this process
+            log.warning("could not give up the lease of run %s: %s", self.writer.run_id, exc)
 
     # ---- inputs ------------------------------------------------------------------------
 

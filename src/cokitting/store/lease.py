@@ -180,4 +180,6 @@ def _connection(engine: Engine) -> Iterator[Connection]:
         with engine.connect() as connection:
             yield connection
     except SQLAlchemyError as exc:
-        raise StoreError(f"the run store failed over a lease: {exc}") from None
+        said = str(getattr(exc, "orig", None) or exc).strip()
+        first = said.splitlines()[0] if said else type(exc).__name__  # not the statement
+        raise StoreError(f"the run store failed over a lease: {first}") from None

@@ -235,7 +235,7 @@ class RunStore:
     def __init__(self, url: str | None = None, *, mode: OpenMode = OpenMode.WRITE) -> None:
         self.url = url or default_url()
         self.mode = mode
-        self._waiting: Engine | None = None  # the engine of writers that wait briefly
+        self._waiting: dict[float, Engine] = {}  # the engines that wait briefly for a lock
         try:
             self.engine: Engine = create_engine(self.url)
         except (ArgumentError, NoSuchModuleError, ImportError) as exc:
@@ -280,8 +280,8 @@ class RunStore:
 
     def close(self) -> None:
         self.engine.dispose()
-        if self._waiting is not None:
-            self._waiting.dispose()
+        for engine in self._waiting.values():
+            engine.dispose()
 
     def __enter__(self) -> RunStore:
         return self
@@ -341,21 +341,25 @@ class RunStore:
         self._writable()
         with Session(self.engine) as session:
             self._run_row(session, run_id)
-        engine = self.engine if lock_wait is None else self._engine_waiting(lock_wait)
-        return RunWriter(engine, run_id)
+        return RunWriter(self._engine_waiting(lock_wait), run_id)
 
-    def _engine_waiting(self, seconds: float) -> Engine:
-        if self._waiting is None:
+    def _engine_waiting(self, seconds: float | None) -> Engine:
+        """The engine whose statements wait at most ``seconds`` for a lock (None: the
+        driver's default)."""
+        if seconds is None:
+            return self.engine
+        if seconds not in self._waiting:
             url = self.engine.url
             if url.get_backend_name() == "sqlite" and url.database not in (None, "", ":memory:"):
-                self._waiting = create_engine(url, connect_args={"timeout": seconds})
-                event.listen(self._waiting, "connect", _sqlite_pragmas)
+                engine = create_engine(url, connect_args={"timeout": seconds})
+                event.listen(engine, "connect", _sqlite_pragmas)
             elif url.get_backend_name() == "postgresql":
                 wait = f"-c lock_timeout={max(1, round(seconds * 1000))}"
-                self._waiting = create_engine(url, connect_args={"options": wait})
+                engine = create_engine(url, connect_args={"options": wait})
             else:
                 return self.engine
-        return self._waiting
+            self._waiting[seconds] = engine
+        return self._waiting[seconds]
 
     def save(self, records: Iterable[LogEntry], **run: Any) -> int:
         """Store a run that was recorded elsewhere (in memory), as finished; returns its id."""
@@ -381,23 +385,36 @@ class RunStore:
     # ---- the lease of a live run (`lease`) --------------------------------------------
 
     def acquire_lease(
-        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+        self,
+        run_id: int,
+        owner: Owner,
+        now: float,
+        seconds: float = LEASE_SECONDS,
+        *,
+        lock_wait: float | None = None,
     ) -> Lease | None:
         """Take the run over for ``owner``; `LeaseHeldError` says who holds it, if anyone.
-        Returns the run-out lease of another coordinator it took over, if any."""
+        Returns the run-out lease of another coordinator it took over, if any. With
+        ``lock_wait``, `StoreError` once the store's lock is held that long by another."""
         self._writable()
-        return acquire(self.engine, run_id, owner, now, seconds)
+        return acquire(self._engine_waiting(lock_wait), run_id, owner, now, seconds)
 
     def renew_lease(
-        self, run_id: int, owner: Owner, now: float, seconds: float = LEASE_SECONDS
+        self,
+        run_id: int,
+        owner: Owner,
+        now: float,
+        seconds: float = LEASE_SECONDS,
+        *,
+        lock_wait: float | None = None,
     ) -> None:
         """The holder's heartbeat; `LeaseLostError` if the run was taken over."""
         self._writable()
-        renew(self.engine, run_id, owner, now, seconds)
+        renew(self._engine_waiting(lock_wait), run_id, owner, now, seconds)
 
-    def release_lease(self, run_id: int, owner: Owner) -> None:
+    def release_lease(self, run_id: int, owner: Owner, *, lock_wait: float | None = None) -> None:
         self._writable()
-        release(self.engine, run_id, owner)
+        release(self._engine_waiting(lock_wait), run_id, owner)
 
     def lease(self, run_id: int, now: float | None = None) -> Lease | None:
         """The run's lease, if one is alive (at ``now``, Unix seconds)."""
