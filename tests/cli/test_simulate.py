@@ -362,6 +362,54 @@ def _wait_for_a_solver_run_with_picks(db: str, study: subprocess.Popen[str]) -> 
     raise AssertionError(f"no run got under way: {study.communicate(timeout=30)}")
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("cluster", ["none", "local"])
+def test_sigterm_stops_the_worker_study_and_marks_its_runs_under_way_interrupted(
+    db: str, tmp_path: Path, cluster: str
+) -> None:
+    """`cokit study worker` killed (SIGTERM, the command alone), in its own process or on
+    a local cluster: it exits 143, its workers stopped, each run kept as far as it went."""
+    command = [sys.executable, "-c", "from cokitting.cli import main; main()", "study",
+               "worker", "--profile", "novice", "--kits", "20", "--seeds", "2", "--cluster",
+               cluster, "--db", db, "--out-dir", str(tmp_path / "worker")]  # fmt: skip
+    study = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        picked = _wait_for_a_solver_run_with_picks(db, study)
+        os.kill(study.pid, signal.SIGTERM)
+        out, errors = study.communicate(timeout=120)
+    finally:
+        if study.poll() is None:
+            os.killpg(study.pid, signal.SIGKILL)
+    assert study.returncode == 143, errors
+    assert out == "" or "Traceback" not in out
+    assert "interrupted" in errors and "Traceback" not in errors
+    with RunStore(db) as store:
+        runs = store.runs()
+        kept = store.load(picked[0])
+    assert {r.status for r in runs} <= {RunStatus.FINISHED, RunStatus.INTERRUPTED}
+    assert kept.summary.status == RunStatus.INTERRUPTED
+    assert len(kept.picks) >= picked[1]
+    _assert_nothing_left_running(study.pid)
+    left = _group_left(study.pid)
+    assert not left, f"processes of the study outlived it: {left}"
+
+
+def _group_left(group: int, seconds: float = 30) -> list[str]:
+    """The processes of ``group`` still alive (not zombies) after up to ``seconds``."""
+    deadline = time.monotonic() + seconds
+    while True:
+        alive = []
+        for process in psutil.process_iter(["pid", "cmdline", "status"]):
+            with contextlib.suppress(psutil.Error, ProcessLookupError):  # gone meanwhile
+                if os.getpgid(process.pid) == group and process.status() != psutil.STATUS_ZOMBIE:
+                    alive.append(f"{process.pid} {' '.join(process.cmdline())[:80]}")
+        if not alive or time.monotonic() > deadline:
+            return alive
+        time.sleep(0.2)
+
+
 def test_study_worker_prints_exactly_its_json_and_writes_its_report(
     db: str, tmp_path: Path
 ) -> None:
