@@ -114,3 +114,15 @@ def test_a_slot_or_pick_time_of_a_wrong_type_or_beyond_physics_is_refused_by_nam
     with pytest.raises(StationError, match=named) as refused:
         parse_station(yaml.safe_dump({**STATION, **change}))
     assert "\n" not in str(refused.value)
+
+
+def test_pick_times_that_make_a_pick_longer_than_an_hour_are_refused_at_the_object() -> None:
+    """Each term is bounded on its own; their sum is the object's duration, and bounded so."""
+    rack = _times("human", base=3500.0, per_cm_low=12.0)["rack"]
+    objects = [
+        {k: v for k, v in o.items() if k not in ("human_duration", "robot_duration")}
+        for o in STATION["objects"]
+    ]
+    low = next(k for k, o in enumerate(objects) if STATION["rack"]["slots"][0]["id"] == o["slot"])
+    with pytest.raises(StationError, match=rf"objects\[{low}\] .*\.human_duration: Input should"):
+        parse_station(yaml.safe_dump({**STATION, "rack": rack, "objects": objects}))
