@@ -19,6 +19,7 @@ from typer.testing import CliRunner
 from cokitting.cli import app
 from cokitting.cli.cell import parse_robot
 from cokitting.store import CellEvent, RunStatus, RunStore, describe
+from hostile_input import stopped_by
 
 STATION = """
 name: cli-cell
@@ -109,8 +110,9 @@ def test_a_robot_out_of_reach_is_refused_before_a_run_is_made(
     arguments = ["--robot", f"127.0.0.1:{port}", "--robot-timeout", "0.3", "--port", "0"]
     result = CliRunner().invoke(app, ["cell", str(station_file), *arguments, "--db", db])
     assert result.exit_code == 2
-    assert f"--robot: cannot reach the robot at 127.0.0.1:{port} within 0.3 s" in result.stderr
-    assert result.stderr.count("\n") == 1
+    reaching, refused = result.stderr.splitlines()  # what it waits for, then why it stops
+    assert reaching == f"reaching the robot at 127.0.0.1:{port} (for at most 0.3 s)"
+    assert f"--robot: cannot reach the robot at 127.0.0.1:{port} within 0.3 s" in refused
     with RunStore(db) as store:
         assert store.runs() == []
 
@@ -242,6 +244,27 @@ def test_a_signal_stops_the_robot_simulator_command_with_its_status(
         _, errors = robot.communicate(timeout=30)
     assert robot.returncode == status, errors
     assert f"stopped by {signum.name}" in errors and "Traceback" not in errors
+
+
+@pytest.mark.parametrize(
+    ("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "sigterm"]
+)
+def test_a_signal_while_the_robot_is_waited_for_stops_the_start_at_once(
+    station_file: Path, tmp_path: Path, signum: signal.Signals, status: int
+) -> None:
+    with socket.socket() as closed:  # a port nobody listens on
+        closed.bind(("127.0.0.1", 0))
+        port = closed.getsockname()[1]
+    db = f"sqlite:///{tmp_path / 'runs.db'}"
+    command = [*COKIT, "cell", str(station_file), "--robot", f"127.0.0.1:{port}",
+               "--robot-timeout", "3600", "--port", "0", "--db", db]  # fmt: skip
+    stopped = stopped_by(signum, command, after="reaching the robot at", timeout=30)
+    assert stopped.returncode == status, stopped.stderr
+    said = f"stopped while the robot was waited for; no run was started (by {signum.name})"
+    assert said in stopped.stderr
+    assert "Traceback" not in stopped.stderr
+    with RunStore(db) as store:
+        assert store.runs() == []
 
 
 def _confirm(client: httpx.Client, count: int | None) -> None:

@@ -81,11 +81,11 @@ class CellStartError(RuntimeError):
     """The cell cannot start; the message says why in one sentence, naming the option."""
 
 
-async def reach(link: RobotLink, seconds: float) -> bool:
-    """Whether the link comes up within ``seconds``."""
+async def reach(link: RobotLink, seconds: float, stop: asyncio.Event | None = None) -> bool:
+    """Whether the link comes up within ``seconds`` (and before ``stop`` is set)."""
     deadline = time.monotonic() + seconds
     while not link.connected:
-        if time.monotonic() >= deadline:
+        if time.monotonic() >= deadline or (stop is not None and stop.is_set()):
             return False
         await asyncio.sleep(0.02)
     return True
@@ -125,9 +125,10 @@ class LiveCell:
         host, port = self.server.servers[0].sockets[0].getsockname()[:2]
         return f"http://{host}:{port}"
 
-    async def start(self) -> None:
+    async def start(self, stop: asyncio.Event | None = None) -> None:
         """Bind the port, look up the run, reach the robot, then begin (or resume) the run
-        and serve; `CellStartError` (nothing left behind) when one of them cannot be."""
+        and serve; `CellStartError` (nothing left behind) when one of them cannot be, or
+        when ``stop`` is set (Ctrl-C, SIGTERM) while the robot is waited for."""
         options = self.options
         try:
             sock = listening_socket(options.host, options.port)
@@ -137,13 +138,13 @@ class LiveCell:
                 f"--host/--port: cannot serve on {options.host}:{options.port}: {reason}"
             ) from None
         try:
-            await self._start(sock)
+            await self._start(sock, stop)
         except BaseException:
             sock.close()
             await self.close()
             raise
 
-    async def _start(self, sock: socket.socket) -> None:
+    async def _start(self, sock: socket.socket, stop: asyncio.Event | None) -> None:
         address = await self._robot_address()
         try:
             resume = await asyncio.to_thread(self._run_to_resume)
@@ -157,7 +158,11 @@ class LiveCell:
         wait = self.setup.robot_timeout
         if resume is not None:  # a run under way goes on, with the robot or without
             wait = min(wait, self.options.timing.connect_timeout)
-        if not await reach(self.driver, wait) and resume is None:
+        reached = await reach(self.driver, wait, stop)
+        if stop is not None and stop.is_set():
+            kept = "no run was started" if resume is None else f"run {resume} stays in the store"
+            raise CellStartError(f"stopped while the robot was waited for; {kept}")
+        if not reached and resume is None:
             raise CellStartError(
                 f"--robot: cannot reach the robot at {address.host}:{address.port} within "
                 f"{wait:g} s ({self.driver.stats.problem}); no run was started"

@@ -225,10 +225,17 @@ async def _serve(
     signals.install()
     stop = signals.stopped
     cell = LiveCell(setup, options, store, planner)
+    if not isinstance(options.robot, EmbeddedRobot):
+        address = options.robot
+        wait = f"for at most {setup.robot_timeout:g} s"
+        err.print(f"reaching the robot at {address.host}:{address.port} ({wait})", markup=False)
     try:
         try:
-            await cell.start()
+            await cell.start(stop)
         except CellStartError as exc:
+            if signals.signum is not None:
+                err.print(f"{exc} (by {signals.name})", markup=False)
+                return signals.signum
             fail(str(exc))
         assert cell.coordinator is not None
         coordinator = cell.coordinator
