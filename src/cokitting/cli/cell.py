@@ -8,6 +8,7 @@ import contextlib
 import logging
 import signal
 import sys
+import threading
 from collections.abc import Coroutine
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -20,8 +21,11 @@ from cokitting.bounds import (
     MAX_SPEED_FACTOR,
     MAX_TIME_LIMIT_SECONDS,
 )
-from cokitting.cell.recording import DEFAULT_STORE_PATIENCE
-from cokitting.cell.setup import DEFAULT_PRESS_GUARD, DEFAULT_ROBOT_TIMEOUT
+from cokitting.cell.defaults import (
+    DEFAULT_PRESS_GUARD,
+    DEFAULT_ROBOT_TIMEOUT,
+    DEFAULT_STORE_PATIENCE,
+)
 from cokitting.cli.app import DbOption, StationArgument, commands, fail, number_in, station_of
 from cokitting.cli.console import err, out
 from cokitting.cli.worker import DurationsOption, WorkerModelOption
@@ -249,6 +253,7 @@ async def _serve(
             say_if_nominal(coordinator.learned, cell.setup.worker, cell.setup.station)
         out.print(f"worker's screen: {cell.url}/")
         out.print(f"supervisor:      {cell.url}/supervisor")
+        _import_the_solver(planner)
         if coordinator.snapshot().awaiting_start:
             err.print("the kit starts when the worker presses START on the screen")
         try:
@@ -269,6 +274,27 @@ async def _serve(
         return signals.signum
     finally:
         signals.uninstall()
+
+
+def _import_the_solver(planner: Planner) -> None:
+    """Import the planner's backend on a thread of its own, now that the screens are up.
+
+    OR-Tools (and the pandas it imports) take a quarter of a second of CPU, more than a
+    second on a loaded machine; the worker's instruction does not wait for them, and by
+    the time the worker confirms it the first plan finds them imported. (A failed import
+    is tried again by that plan, which says why.) Not a daemon: a cell stopped at once
+    waits for the import to end rather than stop the interpreter under it."""
+    from cokitting.execution import SolverPlanner
+    from cokitting.scheduling import backend
+
+    if not isinstance(planner, SolverPlanner):
+        return
+
+    def load() -> None:
+        with contextlib.suppress(Exception):
+            backend(planner.solver)
+
+    threading.Thread(target=load, name="import the solver").start()
 
 
 async def _until(stop: asyncio.Event, awaitable: Coroutine[Any, Any, None]) -> None:
