@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 import socket
 import tempfile
@@ -173,6 +174,7 @@ class MisbehavingController:
             self.server.close()
 
     async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        answering: asyncio.Task[None] | None = None
         try:
             await reader.readline()  # HELLO 2
             writer.write(b"HELLO 2 evil\nSTATUS IDLE 0 - 1.6 0 0\n")
@@ -183,12 +185,22 @@ class MisbehavingController:
                 await asyncio.sleep(0.005)
             self.sent_all.set()
             await answering
-        except (ConnectionError, asyncio.IncompleteReadError):
+        except ConnectionError:
             pass  # the cell dropped the link: it opens another
         finally:
+            if answering is not None:
+                answering.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await answering
             writer.close()
 
     async def _answer(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        with contextlib.suppress(ConnectionError):  # the cell dropped the link
+            await self._answer_lines(reader, writer)
+
+    async def _answer_lines(
+        self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
+    ) -> None:
         while line := await reader.readline():
             words = line.decode().split()
             if words[:1] == ["PING"]:
