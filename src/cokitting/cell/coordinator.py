@@ -355,8 +355,9 @@ class Coordinator:
         await self._inputs.put(_Wake())
         self._publish()
 
-    async def close(self) -> None:
-        """Stop; a run not finished stays in the store, to be resumed."""
+    async def close(self, stopped_by: str = "") -> None:
+        """Stop; a run not finished stays in the store, to be resumed, its note naming the
+        signal ``stopped_by`` (SIGINT, SIGTERM) if one stopped it."""
         async with self._feeding:  # let a decision under way be carried out
             for handle in (*self._timers.values(), self._robot_timer, self._lease_timer):
                 if handle is not None:
@@ -371,7 +372,7 @@ class Coordinator:
         self._tasks.clear()
         await self.link.close()
         if self.writer is not None and not self._over:
-            self._note(CoordinatorStoppedNote(*self._stamp()))
+            self._note(CoordinatorStoppedNote(*self._stamp(), signal=stopped_by))
         if self.writer is not None:
             await asyncio.to_thread(self.writer.close, self.setup.store_patience)
         await asyncio.to_thread(self._release_lease)
@@ -536,11 +537,14 @@ class Coordinator:
             return
         try:
             await asyncio.to_thread(
-                self.store.renew_lease,
-                self.writer.run_id,
-                self.owner,
-                self.time_source.time(),
-                self.lease_seconds,
+                functools.partial(
+                    self.store.renew_lease,
+                    self.writer.run_id,
+                    self.owner,
+                    self.time_source.time(),
+                    self.lease_seconds,
+                    lock_wait=LOCK_WAIT,
+                )
             )
         except LeaseLostError as exc:
             self._leased = False
@@ -548,8 +552,8 @@ class Coordinator:
             self._set_fault("another coordinator took this run over", detail=str(exc))
             self._publish()
             return
-        except StoreError:  # the store is down for now: try again, and say so in the log
-            log.exception("could not renew the lease of run %s", self.writer.run_id)
+        except StoreError as exc:  # the store is down or locked for now: try again
+            log.warning("could not renew the lease of run %s: %s", self.writer.run_id, exc)
         self._arm_lease()
 
     def _release_lease(self) -> None:
@@ -557,9 +561,9 @@ class Coordinator:
             return
         self._leased = False
         try:
-            self.store.release_lease(self.writer.run_id, self.owner)
-        except StoreError:
-            log.exception("could not give up the lease of run %s", self.writer.run_id)
+            self.store.release_lease(self.writer.run_id, self.owner, lock_wait=LOCK_WAIT)
+        except StoreError as exc:  # it runs out, or goes with this process
+            log.warning("could not give up the lease of run %s: %s", self.writer.run_id, exc)
 
     # ---- inputs ------------------------------------------------------------------------
 
