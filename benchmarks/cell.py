@@ -387,7 +387,9 @@ def measure_cpu(folder: str, speed: float) -> list[tuple[str, float, float]]:
 
 def measure_restart(folder: str, speed: float) -> tuple[float, dict[str, float]]:
     """kill -9 mid-kit, then `cokit cell` again on the same port: seconds from the start of
-    the new process to the worker's instruction on the open screen; and its parts."""
+    the new process to the worker's instruction on the open screen; the worker's first press
+    after it, as soon as the press guard lets it (the solver may still be importing); and the
+    restart's parts."""
     robot, match = start(
         ["robot-sim", "--port", "0", "--speed", str(speed)], r"simulator on [\d.]+:(\d+)"
     )
@@ -420,10 +422,15 @@ def measure_restart(folder: str, speed: float) -> tuple[float, dict[str, float]]
                 timeout=60_000,
             )
             back = time.monotonic() - began
+            time.sleep(DEFAULT_PRESS_GUARD + 0.05)
+            first_press = page.evaluate(PRESS) / 1000
         second.kill()
         second.wait()
         parts = restart_parts(db.removeprefix("sqlite:///"), folder)
         parts["process up, screen served"] = ready
+        parts[
+            f"the first press {DEFAULT_PRESS_GUARD + 0.05:g} s after: to the next instruction"
+        ] = first_press
     finally:
         for process in (first, robot):
             if process.poll() is None:
