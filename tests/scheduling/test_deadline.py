@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import random
+import threading
 import time
 
+import highspy
 import pytest
 
 from cokitting.model import Status
-from cokitting.scheduling import build_problem, check, solve
+from cokitting.scheduling import build_problem, check, milp, solve
 from cokitting.scheduling.cpsat import solve_cpsat
 from cokitting.scheduling.deadline import Deadline, OutOfTime
 from cokitting.scheduling.generate import Family, family_instance
@@ -47,3 +49,26 @@ def test_milp_out_of_time_answers_with_the_plan_it_was_given_or_nothing() -> Non
     answer = to_schedule(problem, solve_milp(problem, passed(), hint))
     assert answer.status == Status.FEASIBLE and check(instance, answer).ok
     assert answer.objective == pytest.approx(hint.objective)
+
+
+def test_milp_answers_at_the_deadline_while_highs_is_still_busy(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """When HiGHS is in a step that checks no limit at the deadline, the call answers with
+    the best plan known (HiGHS's incumbent, else the hint) and HiGHS ends on its own."""
+    instance = family_instance(Family.PACKING, random.Random(6), 8)
+    problem = build_problem(instance)
+    hint = solve(instance, time_limit=5)
+    started = milp._started
+
+    def busy(highs: highspy.Highs) -> tuple[threading.Thread, threading.Event]:
+        solve, _ = started(highs)
+        return solve, threading.Event()  # never set: HiGHS looks busy at the deadline
+
+    monkeypatch.setattr(milp, "_started", busy)
+    answer = to_schedule(problem, solve_milp(problem, Deadline.after(0.5), hint))
+    assert answer.status == Status.FEASIBLE and check(instance, answer).ok
+    assert answer.objective is not None and hint.objective is not None
+    assert answer.objective <= hint.objective + 1e-9
+    milp._wait_for_running()
+    assert not milp._RUNNING

@@ -12,8 +12,10 @@ the robot picks one of them.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
+import threading
 from collections.abc import Iterator
 from typing import Any
 
@@ -163,6 +165,12 @@ class _Milp:
         strain_weight = (1 - p.alpha) / p.s_max if p.s_max > 0 else 0.0
         h.setObjective(time_weight * T + strain_weight * G, highspy.ObjSense.kMinimize)
 
+    def plan_of(self, values: Any, status: Status, bound: float | None) -> Solution:
+        """The plan in a vector of column values."""
+        human = frozenset(i for i in self.problem.objects if values[self.H[i].index] > 0.5)
+        starts = tuple(max(0.0, float(values[self.t[i].index])) for i in self.problem.objects)
+        return Solution(status=status, human=human, starts=starts, bound=bound)
+
     def start_from(self, plan: Solution) -> None:
         """Give HiGHS a known feasible plan as its first incumbent, every column set."""
         p = self.problem
@@ -182,23 +190,88 @@ class _Milp:
         self.highs.setSolution(len(columns), columns, np.array(list(values.values())))
 
 
+class _Incumbents:
+    """The best plan HiGHS has found so far, kept as it finds them (from its solver thread)."""
+
+    def __init__(self, milp: _Milp) -> None:
+        self.milp = milp
+        self.plan: Solution | None = None
+
+    def take(self, event: Any) -> None:  # a highspy.cb.HighsCallbackEvent
+        values = event.data_out.mip_solution
+        self.plan = self.milp.plan_of(values, Status.FEASIBLE, None)
+
+
+#: HiGHS solves still running after their caller returned at the deadline: each stops at
+#: its next interrupt check; the interpreter waits for them before it exits.
+_RUNNING: set[threading.Thread] = set()
+_RUNNING_LOCK = threading.Lock()
+
+
+def _finish(solve: threading.Thread) -> None:
+    """Wait for a HiGHS solve left running, then forget it."""
+    solve.join()
+    with _RUNNING_LOCK:
+        _RUNNING.discard(solve)
+
+
+@atexit.register
+def _wait_for_running() -> None:
+    with _RUNNING_LOCK:
+        running = list(_RUNNING)
+    for solve in running:
+        _finish(solve)
+
+
+def _started(highs: highspy.Highs) -> tuple[threading.Thread, threading.Event]:
+    """HiGHS solving in a thread of its own (it lets go of the interpreter meanwhile), and
+    the event set when it is done."""
+    done = threading.Event()
+
+    def run() -> None:
+        try:
+            highs.run()
+        finally:
+            done.set()
+
+    solve = threading.Thread(target=run, name="highs", daemon=True)
+    solve.start()
+    return solve, done
+
+
+def _left_running(solve: threading.Thread) -> None:
+    """Keep a solve known as running until it ends."""
+    with _RUNNING_LOCK:
+        _RUNNING.add(solve)
+    threading.Thread(target=_finish, args=(solve,), daemon=True).start()
+
+
 def solve_milp(
     problem: Problem, time_limit: float | Deadline, hint: Schedule | None = None
 ) -> Solution:
     """Solve the thesis's MILP with HiGHS, on one thread with a fixed seed; ``hint``, a
     plan of the same objects (the plan being replaced), is its first incumbent if it fits.
-    If the time is up before HiGHS can start, the answer is that plan, or nothing."""
+
+    HiGHS runs in a thread of its own and the call returns at the deadline whatever it is
+    doing: some of its steps (presolve, the root node's cuts) check neither its time limit
+    nor the interrupt callback for a few hundred ms on 40-object kits. The answer is then
+    the best plan HiGHS had found, else that hint, else nothing; HiGHS stops at its next
+    check. If the time is up before HiGHS can start, the answer is the hint, or nothing."""
     deadline = time_limit if isinstance(time_limit, Deadline) else Deadline.after(time_limit)
     start = repaired(problem, hint) if hint is not None else None
+    fallback = Solution(status=Status.UNKNOWN)
+    if start is not None:
+        fallback = Solution(Status.FEASIBLE, start.human, start.starts)
     try:
         milp = _Milp(problem, deadline)
     except OutOfTime:
-        if start is None:
-            return Solution(status=Status.UNKNOWN)
-        return Solution(Status.FEASIBLE, start.human, start.starts)
+        return fallback
     if start is not None:
         milp.start_from(start)
     highs = milp.highs
+    # The feasibility jump runs before the search and checks neither limit: on 40-object
+    # kits it overran short time limits by up to a second (benchmarks/scheduler.py).
+    highs.setOptionValue("mip_heuristic_run_feasibility_jump", False)
     highs.setOptionValue("time_limit", max(deadline.left() - SOLVER_MARGIN, 0.001))
     stop = Deadline(deadline.end - SOLVER_MARGIN)
 
@@ -206,13 +279,19 @@ def solve_milp(
         if stop.passed:  # HiGHS checks its own limit too seldom (presolve, cuts)
             event.interrupt()
 
+    found = _Incumbents(milp)
     highs.cbSimplexInterrupt += interrupt
     highs.cbIpmInterrupt += interrupt
     highs.cbMipInterrupt += interrupt
-    highs.run()
+    highs.cbMipImprovingSolution += found.take
+    solve, done = _started(highs)
+    if not done.wait(stop.left()):  # in a step that checks no limit: answer now
+        _left_running(solve)
+        return found.plan or fallback
     model_status = highs.getModelStatus()
     info = highs.getInfo()
     has_solution = info.primal_solution_status == highspy.kSolutionStatusFeasible
+    bound = _finite_or_none(info.mip_dual_bound)
     if model_status == highspy.HighsModelStatus.kOptimal:
         status = Status.OPTIMAL
     elif model_status == highspy.HighsModelStatus.kInfeasible:
@@ -220,13 +299,8 @@ def solve_milp(
     elif has_solution:
         status = Status.FEASIBLE
     else:
-        return Solution(status=Status.UNKNOWN, bound=_finite_or_none(info.mip_dual_bound))
-    values = highs.getSolution().col_value
-    human = frozenset(i for i in problem.objects if values[milp.H[i].index] > 0.5)
-    starts = tuple(max(0.0, values[milp.t[i].index]) for i in problem.objects)
-    return Solution(
-        status=status, human=human, starts=starts, bound=_finite_or_none(info.mip_dual_bound)
-    )
+        return Solution(status=Status.UNKNOWN, bound=bound)
+    return milp.plan_of(highs.getSolution().col_value, status, bound)
 
 
 def _finite_or_none(value: float) -> float | None:
