@@ -6,7 +6,9 @@ good plans. This heuristic supplies one in a few milliseconds:
 * a decoder turns an assignment and the human's order into a plan: the human picks back
   to back (constraint 7 leaves a first schedule no idle time anyway) and the robot takes
   its objects earliest-completion-first, each in the first gap between the human picks it
-  would cross;
+  would cross. Both are placed in time order together: a robot pick that the packing
+  order puts before a human pick is made when the human needs it, after the robot's other
+  work that could end by then, not before it;
 * the search tries every "separating line" (the robot takes what lies right of a rack
   position), with the human going left to right or right to left, then improves the best
   by moving single objects between the agents.
@@ -37,43 +39,23 @@ def decode(
     problem: Problem, human_order: list[int], robot: frozenset[int], stop: float = math.inf
 ) -> _Plan | None:
     """The plan of an assignment, or None if it overruns T_max, makes the human wait longer
-    than constraint 7 allows, or is not done by ``stop`` (a ``time.perf_counter`` time)."""
+    than constraint 7 allows, or is not done by ``stop`` (a ``time.perf_counter`` time).
+
+    The agents are placed in time order together: before each human pick, the robot makes
+    the picks it can end by the time the human could start it, then those the packing
+    order puts first; the robot's clock never jumps ahead of work it could have done."""
     placed = Placement(problem)
+    queue = _RobotQueue(problem, robot, placed)
     for j in human_order:
+        if not queue.advance(max(placed.human_end, problem.human_release[j]), stop):
+            return None
         if problem.precedence:
             for a in _robot_ancestors(problem, j, robot, placed.ends):
-                placed.robot(a)  # the packing order puts them before the human's pick
+                queue.place(a)  # the packing order puts them before the human's pick
         placed.human(j)
-    # The robot: earliest completion first. Ends only grow as the robot's clock moves on,
-    # so an end computed earlier is a lower bound: look again only at the smallest.
-    waiting = {
-        i: sum(a in robot and a not in placed.ends for a in problem.predecessors[i])
-        for i in robot
-        if i not in placed.ends
-    }
-    heap = [
-        (placed.robot_end_of(i), -problem.robot_duration[i], i) for i, w in waiting.items() if not w
-    ]
-    heapq.heapify(heap)
-    while heap:
-        end, key, i = heapq.heappop(heap)
-        # The robot cannot end it before its clock plus the pick: a cheap first look.
-        least = max(end, placed.robot_end + problem.robot_duration[i])
-        if heap and least > heap[0][0]:
-            heapq.heappush(heap, (least, key, i))
-            continue
-        fresh = placed.robot_end_of(i)
-        if fresh > end:
-            heapq.heappush(heap, (fresh, key, i))
-            continue
-        if time.perf_counter() >= stop:
-            return None
-        placed.robot(i)
-        for j in problem.successors[i]:
-            if j in waiting:
-                waiting[j] -= 1
-                if not waiting[j]:
-                    heapq.heappush(heap, (placed.robot_end_of(j), -problem.robot_duration[j], j))
+        queue.done(j)
+    if not queue.advance(math.inf, stop):
+        return None
     makespan = max(placed.ends.values(), default=0.0)
     if makespan > problem.t_max + 1e-9:
         return None
@@ -83,6 +65,58 @@ def decode(
     strain = sum(problem.strain[j] for j in human_order)
     starts = tuple(placed.starts.get(i, 0.0) for i in problem.objects)
     return _Plan(problem.objective(makespan, strain), human, starts)
+
+
+class _RobotQueue:
+    """The robot's picks not yet placed, earliest completion first among those whose
+    packing-order predecessors are placed. Ends only grow as the robot's clock moves on, so
+    an end computed earlier is a lower bound: look again only at the smallest."""
+
+    def __init__(self, problem: Problem, robot: frozenset[int], placed: Placement) -> None:
+        self.problem, self.placed = problem, placed
+        self.waiting = {i: len(problem.predecessors[i]) for i in robot}
+        self.heap = [self._entry(i) for i, w in self.waiting.items() if not w]
+        heapq.heapify(self.heap)
+
+    def _entry(self, i: int) -> tuple[float, float, int]:
+        return self.placed.robot_end_of(i), -self.problem.robot_duration[i], i
+
+    def done(self, i: int) -> None:
+        """``i`` has been placed: its successors wait for one pick less."""
+        for j in self.problem.successors[i]:
+            if j in self.waiting:
+                self.waiting[j] -= 1
+                if not self.waiting[j]:
+                    heapq.heappush(self.heap, self._entry(j))
+
+    def place(self, i: int) -> None:
+        self.placed.robot(i)
+        self.done(i)
+
+    def advance(self, until: float, stop: float) -> bool:
+        """Place picks while the next one ends by ``until``; False if ``stop`` passes."""
+        placed, heap = self.placed, self.heap
+        while heap:
+            end, key, i = heap[0]
+            if i in placed.ends:  # placed since, before a human pick that needed it
+                heapq.heappop(heap)
+                continue
+            if end > until:
+                return True
+            heapq.heappop(heap)
+            # The robot cannot end it before its clock plus the pick: a cheap first look.
+            least = max(end, placed.robot_end + self.problem.robot_duration[i])
+            if heap and least > heap[0][0]:
+                heapq.heappush(heap, (least, key, i))
+                continue
+            fresh = placed.robot_end_of(i)
+            if fresh > end:
+                heapq.heappush(heap, (fresh, key, i))
+                continue
+            if time.perf_counter() >= stop:
+                return False
+            self.place(i)
+        return True
 
 
 class _Busy:
