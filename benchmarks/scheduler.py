@@ -442,9 +442,23 @@ def steps(counts: dict[int, int], references: References) -> None:
         ("heuristic, master rounds checking their bound, full search (issue 6)", {}),
         ("+ the local search over the agents' sequences", {"local_search": True}),
         ("+ each master assignment's best plan looked for, capped", {"master_plans": True}),
+        (
+            "+ each master assignment's decoded plan polished, its bound check capped "
+            "(from 30 objects)",
+            {"master_polish": True},
+        ),
+        (
+            "+ a large-neighbourhood search around the best plan (the default)",
+            {"neighbourhoods": True},
+        ),
         ("+ 2 CP-SAT workers (its portfolio and LNS; not the default)", {"workers": 2}),
     ]
-    options: dict[str, object] = {"local_search": False, "master_plans": False}
+    options: dict[str, object] = {
+        "local_search": False,
+        "master_plans": False,
+        "master_polish": False,
+        "neighbourhoods": False,
+    }
     print(f"\n### What each anytime step buys ({load()})\n")
     print("| kits | search | proven | off the best known: p95 | max | mean |")
     print("|---|---|---|---|---|---|")

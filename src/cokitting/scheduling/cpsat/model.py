@@ -48,6 +48,8 @@ class CpSatOptions:
     local_search: bool = True  # polish the first plan by moving single picks
     decomposition: bool = True  # first solve the assignment master, then sequence it
     master_plans: bool = True  # sequence each master assignment for its best plan, capped
+    master_polish: bool = True  # polish each master assignment's plan; cap its bound check
+    neighbourhoods: bool = True  # a large-neighbourhood search around the best plan, from 10
     workers: int = 1
 
 
@@ -494,6 +496,35 @@ class FullModel:
         for i, start in self.order_start.items():
             model.add_hint(start, grid.ticks(picks[i].start))
         model.add_hint(self.makespan, grid.ticks(max(p.end for p in picks)))
+
+    def around(
+        self, human: frozenset[int], starts: tuple[int, ...], free: frozenset[int]
+    ) -> cp_model.CpModel:
+        """A copy of the model near a plan (``starts`` in ticks): the objects outside
+        ``free`` keep their agent and their order in that agent's sequence, the ``free``
+        ones may go anywhere. A large neighbourhood, small enough to search in a few ms."""
+        copy = self.model.clone()
+        fixed = [i for i in self.problem.objects if i not in free]
+        for i in fixed:
+            copy.add(copy.get_bool_var_from_proto_index(self.human[i].index) == (i in human))
+        for by_human in (True, False):
+            sequence = sorted(
+                (i for i in fixed if (i in human) == by_human), key=starts.__getitem__
+            )
+            variables = [self.human_start[i] if by_human else self.robot_start[i] for i in sequence]
+            durations = [
+                self.problem.grid.ticks(
+                    self.problem.human_duration[i] if by_human else self.problem.robot_duration[i]
+                )
+                for i in sequence
+            ]
+            for (a, b), d in zip(itertools.pairwise(variables), durations, strict=False):
+                assert a is not None and b is not None
+                copy.add(
+                    copy.get_int_var_from_proto_index(a.index) + d
+                    <= copy.get_int_var_from_proto_index(b.index)
+                )
+        return copy
 
     def with_assignment(self, human: frozenset[int]) -> cp_model.CpModel:
         """A copy of the model with the assignment fixed: what is left is sequencing."""

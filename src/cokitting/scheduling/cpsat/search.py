@@ -1,4 +1,5 @@
-"""Solving with CP-SAT against one deadline: first plans, decomposition, full search.
+"""Solving with CP-SAT against one deadline: first plans, decomposition, neighbourhoods,
+full search.
 
 1. First plans: the human-only plan, the plan being replaced (on a re-plan, kept in its
    order and moved as early as the new state allows) and the heuristic's; the best is the
@@ -10,8 +11,12 @@
    bound? If so the plan is proven optimal at once. If not, the best plan of that
    near-best assignment is looked for (capped), the assignment is cut off and the master
    asked again, its last bound as a floor, a few rounds. After the first round (most kits
-   are proven by it) and after the rounds, the local search polishes the best plan.
-4. The full model, started from the best plan so far and told the lower bound proven so
+   are proven by it) and after the rounds, the local search polishes the best plan. From
+   30 objects it also polishes each master assignment's decoded plan, and the check that
+   an assignment meets the bound is capped.
+4. A large-neighbourhood search around the best plan: a few objects freed, the others
+   kept with their agent and order, CP-SAT places the freed ones (from 10 objects).
+5. The full model, started from the best plan so far and told the lower bound proven so
    far, for the time left.
 
 Every solver call gets only the time left; see `cokitting.scheduling.deadline`.
@@ -19,12 +24,14 @@ Every solver call gets only the time left; see `cokitting.scheduling.deadline`.
 
 from __future__ import annotations
 
+import itertools
 import math
+import random
 from dataclasses import dataclass, field
 
 from ortools.sat.python import cp_model
 
-from cokitting.model import Schedule, Status
+from cokitting.model import Agent, Schedule, Status
 from cokitting.scheduling.baseline import human_only_solution
 from cokitting.scheduling.cpsat.model import (
     DEFAULT_OPTIONS,
@@ -32,6 +39,7 @@ from cokitting.scheduling.cpsat.model import (
     FullModel,
     Layout,
     Master,
+    canonical_picks,
 )
 from cokitting.scheduling.deadline import Deadline, OutOfTime
 from cokitting.scheduling.heuristic import decoded, heuristic_solution
@@ -47,6 +55,12 @@ DECOMPOSITION_FROM = 10
 #: The most of the decomposition's time left that sequencing one assignment may take: a
 #: sequencing that does not meet the master's bound can be slow to prove.
 SEQUENCING_SHARE = 0.3
+#: From this many objects, each master assignment's decoded plan is polished, and the check
+#: that an assignment meets the master's bound may take at most this share of the time: on
+#: 40-object kits that check, when the answer is no, can take far longer than the time
+#: limit. On smaller kits it answers in time, and usually proves the optimum.
+MASTER_POLISH_FROM = 30
+MEETS_SHARE = 0.3
 #: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
 #: some 40 ms at 20 objects, 300 ms at 40); the local search's share.
 HEURISTIC_SHARE = 0.25
@@ -60,6 +74,13 @@ LOCAL_SEARCH_FROM = 10
 #: benchmarks/scheduler.py), and the least time worth starting a call with.
 SOLVER_MARGIN = 0.005
 SOLVER_LEAST = 0.002
+#: The large-neighbourhood search: its share of the time left after the decomposition,
+#: how many objects it frees at first and at least, the most one step may take, its seed.
+NEIGHBOURHOOD_SHARE = 0.7
+NEIGHBOURHOOD_SIZE = 6
+NEIGHBOURHOOD_LEAST = 4
+NEIGHBOURHOOD_SECONDS = 0.05
+NEIGHBOURHOOD_SEED = 0
 
 
 def plan_value(problem: Problem, solution: Solution) -> int:
@@ -160,7 +181,11 @@ class _Search:
             self.lower = max(self.lower, min(bound, explored))
             if self.proven:
                 return
-            least = self._meets(full, human, bound, stop)
+            large = self.options.master_polish and self.problem.n >= MASTER_POLISH_FROM
+            if polish and large:
+                self._polish_assignment(human)
+            meets = stop.sooner(MEETS_SHARE * stop.left()) if large else stop
+            least = self._meets(full, human, bound, meets)
             if self.options.master_plans and least > bound and not self.proven:
                 cap = stop.sooner(SEQUENCING_SHARE * stop.left())
                 least = max(least, self._best_plan(full, human, least, cap))
@@ -169,6 +194,14 @@ class _Search:
                 return
             master.exclude(human)
             master.model.add(master.objective >= bound)
+
+    def _polish_assignment(self, human: frozenset[int]) -> None:
+        """The local search from the decoder's plan of a master assignment: the master's
+        assignment is most often near the best, its decoded plan far from it (packing
+        orders, fine grids), and a few moves bring it close."""
+        start = decoded(self.problem, human)
+        budget = self.deadline.sooner(LOCAL_SEARCH_SHARE * self.deadline.left())
+        self.offer(improved(self.problem, start, budget).plan)
 
     def _best_plan(
         self, full: FullModel, human: frozenset[int], bound: float, stop: Deadline
@@ -202,7 +235,9 @@ class _Search:
     def _fixed(self, full: FullModel, human: frozenset[int]) -> cp_model.CpModel:
         """The full model with the assignment fixed, started from the decoder's plan."""
         fixed = full.with_assignment(human)
-        start = to_schedule(self.problem, decoded(self.problem, human))
+        known = self.plan is not None and self.plan.human == human
+        plan = self.plan if known and self.plan is not None else decoded(self.problem, human)
+        start = to_schedule(self.problem, plan)
         full.add_hint(start, self.options.symmetry_breaking, fixed)
         return fixed
 
@@ -214,6 +249,41 @@ class _Search:
         if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             self.offer(_read(self.problem, solver, full))
         return solver, code
+
+    def neighbourhoods(self, full: FullModel, share: float) -> None:
+        """A large-neighbourhood search for ``share`` of the time left: free a few objects
+        of the best plan (picks close in time, on the rack, or in the packing order), keep
+        the others' agents and order, and let CP-SAT place the free ones best."""
+        stop = self.deadline.sooner(share * self.deadline.left())
+        rng = random.Random(NEIGHBOURHOOD_SEED)
+        size = min(self.problem.n, NEIGHBOURHOOD_SIZE)
+        kinds = itertools.cycle(_NEIGHBOURHOODS)
+        while _worth_a_call(stop) and not self.proven and self.plan is not None:
+            human, starts = self._ticks(self.plan)
+            free = next(kinds)(self.problem, starts, size, rng)
+            model = full.around(human, starts, free)
+            full.add_hint(
+                to_schedule(self.problem, self.plan), self.options.symmetry_breaking, model
+            )
+            model.add(full.objective <= int(self.value))
+            solver = _solver(stop.sooner(NEIGHBOURHOOD_SECONDS), self.options, lp_search=False)
+            solver.parameters.cp_model_presolve = False  # it would take longer than the search
+            code = solver.solve(model)
+            if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+                self.offer(_read(self.problem, solver, full))
+            # Grow the neighbourhood while CP-SAT settles it, shrink it when it does not.
+            grown = size + 1 if code == cp_model.OPTIMAL else size - 1
+            size = max(NEIGHBOURHOOD_LEAST, min(self.problem.n, grown))
+
+    def _ticks(self, plan: Solution) -> tuple[frozenset[int], tuple[int, ...]]:
+        """The plan as the model's hint sees it (identical objects in the symmetry-breaking
+        order): who picks what, and the starts in ticks."""
+        schedule = to_schedule(self.problem, plan)
+        picks = [schedule.pick(object_id) for object_id in self.problem.ids]
+        if self.options.symmetry_breaking:
+            picks = canonical_picks(self.problem, picks)
+        human = frozenset(i for i, pick in enumerate(picks) if pick.agent == Agent.HUMAN)
+        return human, tuple(self.problem.grid.ticks(pick.start) for pick in picks)
 
     def full_search(self, full: FullModel) -> None:
         if self.plan is not None:
@@ -229,6 +299,49 @@ class _Search:
             self.lower = self.value
         elif code in (cp_model.FEASIBLE, cp_model.UNKNOWN):
             self.lower = max(self.lower, solver.best_objective_bound)
+
+
+def _in_time(
+    problem: Problem, starts: tuple[int, ...], size: int, rng: random.Random
+) -> frozenset[int]:
+    """``size`` picks next to each other in time, from a random one on."""
+    order = sorted(problem.objects, key=lambda i: (starts[i], i))
+    first = rng.randrange(max(1, len(order) - size + 1))
+    return frozenset(order[first : first + size])
+
+
+def _on_the_rack(
+    problem: Problem, starts: tuple[int, ...], size: int, rng: random.Random
+) -> frozenset[int]:
+    """The ``size`` objects nearest a random one on the rack."""
+    centre = problem.x[rng.randrange(problem.n)]
+    near = sorted(problem.objects, key=lambda i: (abs(problem.x[i] - centre), starts[i], i))
+    return frozenset(near[:size])
+
+
+def _in_order(
+    problem: Problem, starts: tuple[int, ...], size: int, rng: random.Random
+) -> frozenset[int]:
+    """A random object, those the packing order ties it to, and the picks nearest it in
+    time (only the latter when it has no packing order)."""
+    seed = rng.randrange(problem.n)
+    free = {seed}
+    frontier = [seed]
+    while frontier and len(free) < size:
+        i = frontier.pop(0)
+        for j in (*problem.predecessors[i], *problem.successors[i]):
+            if j not in free and len(free) < size:
+                free.add(j)
+                frontier.append(j)
+    near = sorted(problem.objects, key=lambda i: (abs(starts[i] - starts[seed]), i))
+    for i in near:
+        if len(free) >= size:
+            break
+        free.add(i)
+    return frozenset(free)
+
+
+_NEIGHBOURHOODS = (_in_time, _on_the_rack, _in_order)
 
 
 def solve_cpsat(
@@ -259,6 +372,8 @@ def solve_cpsat(
             search.decompose(full, layout, polish)
             if polish and not search.proven:
                 search.polish(REPOLISH_SHARE)  # from the master's plans, or further
+            if options.neighbourhoods and not search.proven:
+                search.neighbourhoods(full, NEIGHBOURHOOD_SHARE)
         if not search.proven:
             search.full_search(full)
     except OutOfTime:
