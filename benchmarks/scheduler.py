@@ -444,7 +444,7 @@ def steps(counts: dict[int, int], references: References) -> None:
         ("+ each master assignment's best plan looked for, capped", {"master_plans": True}),
         (
             "+ each master assignment's decoded plan polished, its bound check capped "
-            "(from 30 objects)",
+            "(from 30 objects, with a packing order)",
             {"master_polish": True},
         ),
         (

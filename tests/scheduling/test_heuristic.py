@@ -22,9 +22,10 @@ from cokitting.scheduling.solution import Solution, to_schedule
     n=st.integers(1, 16),
     family=st.sampled_from([*FAMILIES, Family.PACKING, Family.PACKING]),
     share=st.floats(0.0, 1.0),
+    together=st.booleans(),
 )
 def test_every_assignment_decodes_to_a_valid_plan_or_none(
-    seed: int, n: int, family: Family, share: float
+    seed: int, n: int, family: Family, share: float, together: bool
 ) -> None:
     instance = family_instance(family, random.Random(seed), n)
     problem = build_problem(instance)
@@ -36,7 +37,7 @@ def test_every_assignment_decodes_to_a_valid_plan_or_none(
     )
     robot = frozenset(problem.objects) - human
     for order in _Decoder(problem).orders:
-        plan = decode(problem, [j for j in order if j in human], robot)
+        plan = decode(problem, [j for j in order if j in human], robot, together=together)
         if plan is None:
             continue
         assert plan.human == human

@@ -6,9 +6,10 @@ good plans. This heuristic supplies one in a few milliseconds:
 * a decoder turns an assignment and the human's order into a plan: the human picks back
   to back (constraint 7 leaves a first schedule no idle time anyway) and the robot takes
   its objects earliest-completion-first, each in the first gap between the human picks it
-  would cross. Both are placed in time order together: a robot pick that the packing
-  order puts before a human pick is made when the human needs it, after the robot's other
-  work that could end by then, not before it;
+  would cross. With a packing order it tries two ways: both agents placed in time order
+  together (a robot pick that must come before a human pick is made when the human needs
+  it, after the robot's other work that could end by then), and the human's picks first
+  with the robot picks they need;
 * the search tries every "separating line" (the robot takes what lies right of a rack
   position), with the human going left to right or right to left, then improves the best
   by moving single objects between the agents.
@@ -36,18 +37,25 @@ class _Plan:
 
 
 def decode(
-    problem: Problem, human_order: list[int], robot: frozenset[int], stop: float = math.inf
+    problem: Problem,
+    human_order: list[int],
+    robot: frozenset[int],
+    stop: float = math.inf,
+    together: bool = True,
 ) -> _Plan | None:
     """The plan of an assignment, or None if it overruns T_max, makes the human wait longer
     than constraint 7 allows, or is not done by ``stop`` (a ``time.perf_counter`` time).
 
-    The agents are placed in time order together: before each human pick, the robot makes
-    the picks it can end by the time the human could start it, then those the packing
-    order puts first; the robot's clock never jumps ahead of work it could have done."""
+    ``together``: the agents are placed in time order together: before each human pick,
+    the robot makes the picks it can end by the time the human could start it, then those
+    the packing order puts first, so that its clock does not jump ahead of work it could
+    have done. Otherwise the human's picks are placed first, with only those robot picks
+    (the two differ only with a packing order; neither is always better)."""
     placed = Placement(problem)
     queue = _RobotQueue(problem, robot, placed)
     for j in human_order:
-        if not queue.advance(max(placed.human_end, problem.human_release[j]), stop):
+        until = max(placed.human_end, problem.human_release[j])
+        if together and not queue.advance(until, stop):
             return None
         if problem.precedence:
             for a in _robot_ancestors(problem, j, robot, placed.ends):
@@ -204,8 +212,9 @@ def _robot_ancestors(
 
 
 class _Decoder:
-    """The best of the decoder's plans over the human's candidate orders: outside `I^h`
-    first, then left to right or right to left, as far as the packing order allows."""
+    """The best of the decoder's plans over the human's candidate orders (outside `I^h`
+    first, then left to right or right to left, as far as the packing order allows) and,
+    with a packing order, both ways of placing the robot."""
 
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
@@ -216,8 +225,11 @@ class _Decoder:
 
     def best(self, human: frozenset[int], stop: float = math.inf) -> _Plan | None:
         robot = frozenset(self.problem.objects) - human
+        ways = (True, False) if self.problem.precedence else (True,)
         plans = [
-            decode(self.problem, [j for j in o if j in human], robot, stop) for o in self.orders
+            decode(self.problem, [j for j in o if j in human], robot, stop, together)
+            for o in self.orders
+            for together in ways
         ]
         feasible = [p for p in plans if p is not None]
         return min(feasible, key=lambda p: p.objective, default=None)

@@ -48,7 +48,7 @@ class CpSatOptions:
     local_search: bool = True  # polish the first plan by moving single picks
     decomposition: bool = True  # first solve the assignment master, then sequence it
     master_plans: bool = True  # sequence each master assignment for its best plan, capped
-    master_polish: bool = True  # polish each master assignment's plan; cap its bound check
+    master_polish: bool = True  # with a packing order: polish master plans, cap bound checks
     neighbourhoods: bool = True  # a large-neighbourhood search around the best plan, from 10
     workers: int = 1
 

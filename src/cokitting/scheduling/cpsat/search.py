@@ -12,8 +12,8 @@ full search.
    near-best assignment is looked for (capped), the assignment is cut off and the master
    asked again, its last bound as a floor, a few rounds. After the first round (most kits
    are proven by it) and after the rounds, the local search polishes the best plan. From
-   30 objects it first polishes each master assignment's decoded plan, and the check that
-   the assignment meets the bound is capped.
+   30 objects with a packing order it first polishes each master assignment's decoded
+   plan, and the check that the assignment meets the bound is capped.
 4. A large-neighbourhood search around the best plan: a few objects freed, the others
    kept with their agent and order, CP-SAT places the freed ones (from 10 objects).
 5. The full model, started from the best plan so far and told the lower bound proven so
@@ -55,10 +55,12 @@ DECOMPOSITION_FROM = 10
 #: The most of the decomposition's time left that sequencing one assignment may take: a
 #: sequencing that does not meet the master's bound can be slow to prove.
 SEQUENCING_SHARE = 0.3
-#: From this many objects, each master assignment's decoded plan is polished, and the check
-#: that the assignment meets the master's bound may take at most this share of the time: on
-#: 40-object kits that check, when the answer is no, can take far longer than the time
-#: limit. On smaller kits it answers in time, and usually proves the optimum.
+#: From this many objects, on kits with a packing order, each master assignment's decoded
+#: plan is polished (the decoder is far off there), and the check that the assignment meets
+#: the master's bound may take at most this share of the time: on 40-object kits that
+#: check, when the answer is no, can take far longer than the time limit. On smaller kits
+#: it answers in time and usually proves the optimum; without a packing order the polish
+#: cost more than it bought (a 40-object fine-grid kit: 5 % off instead of 0 %).
 MASTER_POLISH_FROM = 30
 MEETS_SHARE = 0.4
 #: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
@@ -181,7 +183,11 @@ class _Search:
             self.lower = max(self.lower, min(bound, explored))
             if self.proven:
                 return
-            large = self.options.master_polish and self.problem.n >= MASTER_POLISH_FROM
+            large = (
+                self.options.master_polish
+                and bool(self.problem.precedence)
+                and self.problem.n >= MASTER_POLISH_FROM
+            )
             if polish and large:
                 self._polish_assignment(human)
             meets = stop.sooner(MEETS_SHARE * stop.left()) if large else stop
