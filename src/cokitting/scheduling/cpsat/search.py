@@ -76,9 +76,14 @@ LOCAL_SEARCH_FROM = 10
 #: benchmarks/scheduler.py), and the least time worth starting a call with.
 SOLVER_MARGIN = 0.005
 SOLVER_LEAST = 0.002
-#: The large-neighbourhood search: its share of the time left after the decomposition,
-#: how many objects it frees at first and at least, the most one step may take, its seed.
+#: The large-neighbourhood search: its share of the time left after the decomposition and
+#: its most (seconds), the steps in a row without a better plan after which it gives the
+#: rest of the time to the full search (with a long limit, a search that has stalled only
+#: delays the proof: 20-object kits proven in 0.3 s took 7 s at a 10 s limit), how many
+#: objects it frees at first and at least, the most one step may take, its seed.
 NEIGHBOURHOOD_SHARE = 0.7
+NEIGHBOURHOOD_MOST = 1.0
+NEIGHBOURHOOD_STALL = 8
 NEIGHBOURHOOD_SIZE = 6
 NEIGHBOURHOOD_LEAST = 4
 NEIGHBOURHOOD_SECONDS = 0.05
@@ -260,11 +265,18 @@ class _Search:
         """A large-neighbourhood search for ``share`` of the time left: free a few objects
         of the best plan (picks close in time, on the rack, or in the packing order), keep
         the others' agents and order, and let CP-SAT place the free ones best."""
-        stop = self.deadline.sooner(share * self.deadline.left())
+        stop = self.deadline.sooner(min(NEIGHBOURHOOD_MOST, share * self.deadline.left()))
         rng = random.Random(NEIGHBOURHOOD_SEED)
         size = min(self.problem.n, NEIGHBOURHOOD_SIZE)
         kinds = itertools.cycle(_NEIGHBOURHOODS)
-        while _worth_a_call(stop) and not self.proven and self.plan is not None:
+        stalled = 0
+        while (
+            _worth_a_call(stop)
+            and not self.proven
+            and self.plan is not None
+            and stalled < NEIGHBOURHOOD_STALL
+        ):
+            value = self.value
             human, starts = self._ticks(self.plan)
             free = next(kinds)(self.problem, starts, size, rng)
             model = full.around(human, starts, free)
@@ -277,6 +289,7 @@ class _Search:
             code = solver.solve(model)
             if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 self.offer(_read(self.problem, solver, full))
+            stalled = stalled + 1 if self.value >= value else 0
             # Grow the neighbourhood while CP-SAT settles it, shrink it when it does not.
             grown = size + 1 if code == cp_model.OPTIMAL else size - 1
             size = max(NEIGHBOURHOOD_LEAST, min(self.problem.n, grown))
