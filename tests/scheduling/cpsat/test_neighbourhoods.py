@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import random
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from ortools.sat.python import cp_model
@@ -13,10 +14,12 @@ from ortools.sat.python import cp_model
 from cokitting.model import Status
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.cpsat import DEFAULT_OPTIONS, solve_cpsat
+from cokitting.scheduling.cpsat import search as search_module
 from cokitting.scheduling.cpsat.model import FullModel, Layout
 from cokitting.scheduling.cpsat.search import (
     _NEIGHBOURHOODS,
     MASTER_POLISH_FROM,
+    NEIGHBOURHOOD_STALL,
     _read,
     _Search,
     plan_value,
@@ -97,3 +100,27 @@ def test_large_kits_cut_short_keep_the_packing_order_and_pins(seed: int, family:
     for o in instance.objects:
         for later in o.before:
             assert ends[o.id] <= schedule.pick(later).start + 1e-9
+
+
+def test_the_neighbourhood_search_gives_up_after_its_steps_without_a_better_plan(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    instance = family_instance(Family.PACKING, random.Random(3), 12)
+    problem = build_problem(instance)
+    optimum = solve_cpsat(problem, 60)
+    assert optimum.status == Status.OPTIMAL
+    full = FullModel(problem, DEFAULT_OPTIONS, Layout.of(problem))
+    search = _Search(problem, DEFAULT_OPTIONS, Deadline.after(600))
+    search.offer(optimum)  # nothing better exists, but the search does not know it
+    steps = []
+    solver_of = search_module._solver
+
+    def counted(*args: object, **kwargs: object) -> cp_model.CpSolver:
+        steps.append(1)
+        return solver_of(*args, **kwargs)
+
+    monkeypatch.setattr(search_module, "_solver", counted)
+    monkeypatch.setattr(search_module, "NEIGHBOURHOOD_MOST", 600.0)  # only the stall stops it
+    search.neighbourhoods(full, 1.0)
+    assert len(steps) == NEIGHBOURHOOD_STALL
+    assert search.value == plan_value(problem, optimum)
