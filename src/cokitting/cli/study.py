@@ -46,6 +46,10 @@ if TYPE_CHECKING:
     from cokitting.simulation.layout_study import LayoutStudy
     from cokitting.simulation.worker_study import WorkerStudy
 
+#: Whether a study records its runs in the store (the experiment's and the worker study's).
+StoreRunsOption = Annotated[
+    bool, typer.Option("--store/--no-store", help="Record every run in the store.")
+]
 SHORT_LABELS = {"productivity": "Λ [obj/s]", "strain": "E", "cost": "Δ"}
 
 study_app = command_group(
@@ -220,9 +224,7 @@ def study_experiment_command(
     cluster: ClusterOption = "local",
     workers: WorkersOption = None,
     db: DbOption = None,
-    store_runs: Annotated[
-        bool, typer.Option("--store/--no-store", help="Record every run in the store.")
-    ] = True,
+    store_runs: StoreRunsOption = True,
     out_dir: Annotated[Path, typer.Option("--out-dir", help="Folder for the report.")] = Path(
         "out/study-experiment"
     ),
@@ -305,9 +307,7 @@ def study_worker_command(
     cluster: ClusterOption = "local",
     workers: WorkersOption = None,
     db: DbOption = None,
-    store_runs: Annotated[
-        bool, typer.Option("--store/--no-store", help="Record every run in the store.")
-    ] = True,
+    store_runs: StoreRunsOption = True,
     out_dir: Annotated[
         Path, typer.Option("--out-dir", help="Folder for the report and data.")
     ] = Path("out/study-worker"),
