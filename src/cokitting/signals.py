@@ -46,7 +46,8 @@ def exit_status(interrupt: KeyboardInterrupt) -> int:
 class LoopStop:
     """SIGINT and SIGTERM on the running event loop, while installed: `stopped` is set and
     `signum` says which came first. `uninstall` gives both back their handlers as they were
-    (the loop would leave SIGTERM at its default, killing the process at a second one)."""
+    (the loop would leave SIGTERM at its default, killing the process at a second one).
+    As a context manager, installed for the block."""
 
     def __init__(self) -> None:
         self.stopped = asyncio.Event()
@@ -66,6 +67,13 @@ class LoopStop:
             if previous is not None:  # None: a handler not set from Python, left as it is
                 signal.signal(signum, previous)
         self._previous.clear()
+
+    def __enter__(self) -> LoopStop:
+        self.install()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.uninstall()
 
     def _stop(self, signum: signal.Signals) -> None:
         if self.signum is None:

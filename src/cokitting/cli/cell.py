@@ -225,15 +225,13 @@ async def _serve(
     from cokitting.cell.runner import CellStartError, EmbeddedRobot, LiveCell
     from cokitting.signals import LoopStop
 
-    signals = LoopStop()
-    signals.install()
-    stop = signals.stopped
-    cell = LiveCell(setup, options, store, planner)
-    if not isinstance(options.robot, EmbeddedRobot):
-        address = options.robot
-        wait = f"for at most {setup.robot_timeout:g} s"
-        err.print(f"reaching the robot at {address.host}:{address.port} ({wait})", markup=False)
-    try:
+    with LoopStop() as signals:
+        stop = signals.stopped
+        cell = LiveCell(setup, options, store, planner)
+        if not isinstance(options.robot, EmbeddedRobot):
+            address = options.robot
+            wait = f"for at most {setup.robot_timeout:g} s"
+            err.print(f"reaching the robot at {address.host}:{address.port} ({wait})", markup=False)
         try:
             await cell.start(stop)
         except CellStartError as exc:
@@ -272,8 +270,6 @@ async def _serve(
             done = coordinator.finished.is_set()
             err.print(f"stopped by {signals.name}{'' if done else left}", markup=False)
         return signals.signum
-    finally:
-        signals.uninstall()
 
 
 def _import_the_solver(planner: Planner) -> None:
@@ -356,12 +352,8 @@ async def _robot_console(simulator: RobotSimulator, host: str, port: int) -> sig
     which closes the link first; the signal, if one stopped it."""
     from cokitting.signals import LoopStop
 
-    signals = LoopStop()
-    signals.install()
-    try:
+    with LoopStop() as signals:
         await _console(simulator, host, port, signals.stopped)
-    finally:
-        signals.uninstall()
     return signals.signum
 
 
