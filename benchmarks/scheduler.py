@@ -358,13 +358,17 @@ def families(count: int, limit: float) -> None:
         "| proven | p95 / 9-object median | 20 objects: CPU p95 [ms] |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for family in FAMILIES:
-        small = [timed_solve(k, limit) for k in family_kits(family, 9, count)]
-        big = [timed_solve(k, limit) for k in family_kits(family, 20, count)]
+    plain = CpSatOptions(strong_propagation=False)
+    for family, label, options in [
+        *((family, str(family), None) for family in FAMILIES),
+        (Family.PACKING, "packing, without the strong propagation", plain),
+    ]:
+        small = [timed_solve(k, limit, options=options) for k in family_kits(family, 9, count)]
+        big = [timed_solve(k, limit, options=options) for k in family_kits(family, 20, count)]
         base = statistics.median(r.wall for r in small)
         walls = [r.wall for r in big]
         print(
-            f"| {family} | {base * 1000:.0f} | {statistics.median(walls) * 1000:.0f} | "
+            f"| {label} | {base * 1000:.0f} | {statistics.median(walls) * 1000:.0f} | "
             f"{quantile(walls, 0.95) * 1000:.0f} | {max(walls) * 1000:.0f} | "
             f"{sum(r.status == Status.OPTIMAL for r in big)}/{len(big)} | "
             f"{quantile(walls, 0.95) / base:.0f}x | "
@@ -447,9 +451,12 @@ def steps(counts: dict[int, int], references: References) -> None:
             "(from 30 objects, with a packing order)",
             {"master_polish": True},
         ),
+        ("+ a large-neighbourhood search around the best plan", {"neighbourhoods": True}),
         (
-            "+ a large-neighbourhood search around the best plan (the default)",
-            {"neighbourhoods": True},
+            "+ each round's bound checked in time order first, then the assignment's best "
+            "plan, and the large-neighbourhood search after the first round (from 30 objects, "
+            "with a packing order; the default)",
+            {"packing_rounds": True},
         ),
         ("+ 2 CP-SAT workers (its portfolio and LNS; not the default)", {"workers": 2}),
     ]
@@ -458,6 +465,7 @@ def steps(counts: dict[int, int], references: References) -> None:
         "master_plans": False,
         "master_polish": False,
         "neighbourhoods": False,
+        "packing_rounds": False,
     }
     print(f"\n### What each anytime step buys ({load()})\n")
     print("| kits | search | proven | off the best known: p95 | max | mean |")

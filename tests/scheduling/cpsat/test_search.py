@@ -1,4 +1,5 @@
-"""The decomposition is exact: its master bounds the optimum, and it agrees with the full search."""
+"""The decomposition is exact: its master bounds the optimum, and it agrees with the full search;
+its bound checks say the same in time order or not, with or without the strong propagation."""
 
 from __future__ import annotations
 
@@ -12,9 +13,10 @@ from ortools.sat.python import cp_model
 from cokitting.model import Status
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.cpsat import CpSatOptions, solve_cpsat
-from cokitting.scheduling.cpsat.model import Master
-from cokitting.scheduling.cpsat.search import plan_value
-from cokitting.scheduling.generate import random_instance
+from cokitting.scheduling.cpsat.model import FullModel, Layout, Master
+from cokitting.scheduling.cpsat.search import _Search, plan_value
+from cokitting.scheduling.deadline import Deadline
+from cokitting.scheduling.generate import Family, family_instance, random_instance
 from cokitting.scheduling.solution import to_schedule
 
 
@@ -42,3 +44,38 @@ def test_decomposition_and_full_search_agree(seed: int) -> None:
     schedule = to_schedule(problem, with_master)
     assert check(instance, schedule).ok
     assert schedule.bound == pytest.approx(schedule.objective)
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(4, 12), family=st.sampled_from(Family))
+def test_a_bound_check_in_time_order_first_says_what_the_free_search_says(
+    seed: int, n: int, family: Family
+) -> None:
+    problem = build_problem(family_instance(family, random.Random(seed), n))
+    layout = Layout.of(problem)
+    master = Master(problem, CpSatOptions(), layout)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    assert solver.solve(master.model) == cp_model.OPTIMAL
+    human = frozenset(i for i in problem.objects if solver.boolean_value(master.human[i]))
+    bound = round(solver.objective_value)
+    answers = []
+    for time_order in (0.0, 0.5):
+        search = _Search(problem, CpSatOptions(), Deadline.after(20))
+        full = FullModel(problem, CpSatOptions(), layout)
+        answers.append(search._meets(full, human, bound, search.deadline, time_order))
+        if answers[-1] == bound:  # it met the bound: with a plan of this assignment
+            assert search.plan is not None and search.plan.human == human
+            assert search.value <= bound
+    assert answers[0] == answers[1]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_strong_propagation_proves_the_same_optimum(seed: int) -> None:
+    instance = family_instance(Family.PACKING, random.Random(seed), 12 + 2 * seed)
+    problem = build_problem(instance)
+    strong = solve_cpsat(problem, 60)
+    plain = solve_cpsat(problem, 60, options=CpSatOptions(strong_propagation=False))
+    assert strong.status == plain.status == Status.OPTIMAL
+    assert plan_value(problem, strong) == plan_value(problem, plain)
+    assert check(instance, to_schedule(problem, strong)).ok

@@ -50,6 +50,8 @@ class CpSatOptions:
     master_plans: bool = True  # sequence each master assignment for its best plan, capped
     master_polish: bool = True  # with a packing order: polish master plans, cap bound checks
     neighbourhoods: bool = True  # a large-neighbourhood search around the best plan, from 10
+    packing_rounds: bool = True  # from 30 with a packing order: bounds checked in time order first
+    strong_propagation: bool = True  # under 30 with a packing order: CP-SAT's strongest no-overlap
     workers: int = 1
 
 

@@ -12,8 +12,13 @@ full search.
    near-best assignment is looked for (capped), the assignment is cut off and the master
    asked again, its last bound as a floor, a few rounds. After the first round (most kits
    are proven by it) and after the rounds, the local search polishes the best plan. From
-   30 objects with a packing order it first polishes each master assignment's decoded
-   plan, and the check that the assignment meets the bound is capped.
+   30 objects with a packing order each round first checks the bound with a search that
+   places the picks in time order (it finds a plan that meets the bound far sooner there,
+   but cannot prove there is none), then polishes the assignment's decoded plan and looks
+   for its best plan; a large-neighbourhood search follows the first round. Under 30
+   objects with a packing order, the checks of an assignment use CP-SAT's strongest
+   no-overlap propagation: it proves in a tenth of the time that an assignment cannot
+   meet a bound there, but costs more than it buys on other kits and on larger ones.
 4. A large-neighbourhood search around the best plan: a few objects freed, the others
    kept with their agent and order, CP-SAT places the freed ones (from 10 objects).
 5. The full model, started from the best plan so far and told the lower bound proven so
@@ -63,6 +68,13 @@ SEQUENCING_SHARE = 0.3
 #: cost more than it bought (a 40-object fine-grid kit: 5 % off instead of 0 %).
 MASTER_POLISH_FROM = 30
 MEETS_SHARE = 0.4
+#: From MASTER_POLISH_FROM objects with a packing order (``packing_rounds``): the share of
+#: the decomposition's time left that a round's bound check may take, the share of that
+#: given to the search in time order first, and the share of the time left given to the
+#: large-neighbourhood search after the first round.
+PACKING_CHECK_SHARE = 0.5
+TIME_ORDER_SHARE = 0.8
+ROUND_NEIGHBOURHOOD_SHARE = 0.3
 #: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
 #: some 40 ms at 20 objects, 300 ms at 40); the local search's share.
 HEURISTIC_SHARE = 0.25
@@ -162,15 +174,24 @@ class _Search:
     def proven(self) -> bool:
         return self.plan is not None and self.lower >= self.value
 
+    @property
+    def large_packing(self) -> bool:
+        """A kit with a packing order, from MASTER_POLISH_FROM objects."""
+        return bool(self.problem.precedence) and self.problem.n >= MASTER_POLISH_FROM
+
     def decompose(self, full: FullModel, layout: Layout, polish: bool) -> None:
         """The master rounds; ``polish``: the local search after the first, if it did not
         prove the optimum (most kits are proven in the first round: they need no polish)."""
         master = Master(self.problem, self.options, layout, self.deadline)
         stop = self.deadline.share(DECOMPOSITION_SHARE)
         explored = math.inf  # the least lower bound of the assignments cut off so far
+        large = self.options.master_polish and self.large_packing
+        rounds = large and self.options.packing_rounds
         for round_ in range(DECOMPOSITION_ROUNDS):
             if round_ == 1 and polish and not self.proven:
                 self.polish(LOCAL_SEARCH_SHARE)
+                if rounds and self.options.neighbourhoods and not self.proven:
+                    self.neighbourhoods(full, ROUND_NEIGHBOURHOOD_SHARE)
             if self.proven or not _worth_a_call(stop):
                 return
             solver = _solver(stop, self.options, lp_search=False)
@@ -188,16 +209,18 @@ class _Search:
             self.lower = max(self.lower, min(bound, explored))
             if self.proven:
                 return
-            large = (
-                self.options.master_polish
-                and bool(self.problem.precedence)
-                and self.problem.n >= MASTER_POLISH_FROM
-            )
-            if polish and large:
-                self._polish_assignment(human)
-            meets = stop.sooner(MEETS_SHARE * stop.left()) if large else stop
-            least = self._meets(full, human, bound, meets)
-            if self.options.master_plans and least > bound and not self.proven:
+            if rounds:
+                check = stop.sooner(PACKING_CHECK_SHARE * stop.left())
+                least = self._meets(full, human, bound, check, TIME_ORDER_SHARE)
+                if polish and self.value > bound:  # the assignment's best plan is not known yet
+                    self._polish_assignment(human)
+            else:
+                if polish and large:
+                    self._polish_assignment(human)
+                meets = stop.sooner(MEETS_SHARE * stop.left()) if large else stop
+                least = self._meets(full, human, bound, meets)
+            unknown = least > bound or (rounds and self.value > bound)
+            if self.options.master_plans and unknown and not self.proven:
                 cap = stop.sooner(SEQUENCING_SHARE * stop.left())
                 least = max(least, self._best_plan(full, human, least, cap))
             explored = min(explored, least)
@@ -232,16 +255,30 @@ class _Search:
             return self.value
         return max(bound, math.ceil(solver.best_objective_bound - 1e-6))
 
-    def _meets(self, full: FullModel, human: frozenset[int], bound: int, stop: Deadline) -> float:
+    def _meets(
+        self,
+        full: FullModel,
+        human: frozenset[int],
+        bound: int,
+        stop: Deadline,
+        time_order: float = 0.0,
+    ) -> float:
         """Whether an assignment can be sequenced to meet the master's bound: a feasibility
         question, which CP-SAT answers far faster than the optimisation; returns a lower
-        bound on the assignment's best plan."""
+        bound on the assignment's best plan. ``time_order``: the share of the time first
+        given to a search that places the picks in time order."""
         if not _worth_a_call(stop):
             return bound
-        fixed = self._fixed(full, human)
-        fixed.add(full.objective <= bound)
-        _, code = self._solve_fixed(full, fixed, stop)
-        return bound + 1 if code == cp_model.INFEASIBLE else bound
+        searches = [(stop.sooner(time_order * stop.left()), True)] if time_order else []
+        for until, in_time_order in [*searches, (stop, False)]:
+            fixed = self._fixed(full, human)
+            fixed.add(full.objective <= bound)
+            _, code = self._solve_fixed(full, fixed, until, human if in_time_order else None)
+            if code == cp_model.INFEASIBLE:
+                return bound + 1
+            if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+                return bound
+        return bound
 
     def _fixed(self, full: FullModel, human: frozenset[int]) -> cp_model.CpModel:
         """The full model with the assignment fixed, started from the decoder's plan."""
@@ -253,9 +290,28 @@ class _Search:
         return fixed
 
     def _solve_fixed(
-        self, full: FullModel, fixed: cp_model.CpModel, stop: Deadline
+        self,
+        full: FullModel,
+        fixed: cp_model.CpModel,
+        stop: Deadline,
+        in_time_order: frozenset[int] | None = None,
     ) -> tuple[cp_model.CpSolver, cp_model.CpSolverStatus]:
+        """Solve a model whose assignment is fixed; ``in_time_order``: that assignment,
+        whose picks are then placed earliest start first."""
         solver = _solver(stop, self.options, lp_search=False)
+        if self.options.strong_propagation and self.problem.precedence and not self.large_packing:
+            solver.parameters.use_strong_propagation_in_disjunctive = True
+        if in_time_order is not None:
+            starts = (
+                full.human_start[i] if i in in_time_order else full.robot_start[i]
+                for i in self.problem.objects
+            )
+            fixed.add_decision_strategy(
+                [fixed.get_int_var_from_proto_index(v.index) for v in starts if v is not None],
+                cp_model.CHOOSE_LOWEST_MIN,
+                cp_model.SELECT_MIN_VALUE,
+            )
+            solver.parameters.search_branching = cp_model.FIXED_SEARCH
         code = solver.solve(fixed)
         if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             self.offer(_read(self.problem, solver, full))
