@@ -1,5 +1,5 @@
 """The decoder turns any assignment into a valid plan (or refuses it), keeping the packing
-order, and places the two agents in time order together."""
+order, places the two agents in time order together, and stops when its time is up."""
 
 from __future__ import annotations
 
@@ -11,8 +11,9 @@ from hypothesis import strategies as st
 
 from cokitting.model import Instance, KitObject, Status
 from cokitting.scheduling import build_problem, check
+from cokitting.scheduling.baseline import human_only_solution
 from cokitting.scheduling.generate import FAMILIES, Family, family_instance
-from cokitting.scheduling.heuristic import _Decoder, decode
+from cokitting.scheduling.heuristic import _Decoder, decode, decoded
 from cokitting.scheduling.solution import Solution, to_schedule
 
 
@@ -85,3 +86,16 @@ def test_the_robot_works_before_the_pick_the_human_waits_for() -> None:
     assert starts["R1"] + 6.0 <= starts["A"] and starts["R2"] + 6.0 <= starts["A"]
     assert starts["A"] + 6.0 <= starts["H3"]
     assert max(starts["H3"] + 5.0, starts["A"] + 6.0) == pytest.approx(26.0)
+
+
+def test_the_decoder_stops_when_its_time_is_up() -> None:
+    objects = tuple(
+        KitObject(id=str(k), x=0.5, human_duration=2.0, robot_duration=3.0, strain=5)
+        for k in range(60)
+    )  # every pick crosses every other: the decoder's slowest case
+    problem = build_problem(Instance(objects=objects, alpha=0.8, box_change_time=5.0, first=True))
+    robot = frozenset(range(0, 60, 2))
+    human = frozenset(problem.objects) - robot
+    assert decode(problem, sorted(human), robot) is not None
+    assert decode(problem, sorted(human), robot, stop=0.0) is None  # a time long gone
+    assert decoded(problem, human, stop=0.0) == human_only_solution(problem)

@@ -111,6 +111,8 @@ class _RobotQueue:
                 continue
             if end > until:
                 return True
+            if time.perf_counter() >= stop:
+                return False
             heapq.heappop(heap)
             # The robot cannot end it before its clock plus the pick: a cheap first look.
             least = max(end, placed.robot_end + self.problem.robot_duration[i])
@@ -121,8 +123,6 @@ class _RobotQueue:
             if fresh > end:
                 heapq.heappush(heap, (fresh, key, i))
                 continue
-            if time.perf_counter() >= stop:
-                return False
             self.place(i)
         return True
 
@@ -235,9 +235,10 @@ class _Decoder:
         return min(feasible, key=lambda p: p.objective, default=None)
 
 
-def decoded(problem: Problem, human: frozenset[int]) -> Solution:
-    """The decoder's plan for a given assignment, or the human-only plan if it does not fit."""
-    plan = _Decoder(problem).best(human)
+def decoded(problem: Problem, human: frozenset[int], stop: float = math.inf) -> Solution:
+    """The decoder's plan for a given assignment, or the human-only plan if it does not fit
+    or is not done by ``stop`` (a ``time.perf_counter`` time)."""
+    plan = _Decoder(problem).best(human, stop)
     if plan is None:
         return human_only_solution(problem)
     return Solution(status=Status.FEASIBLE, human=plan.human, starts=plan.starts)

@@ -150,6 +150,7 @@ class _Search:
     value: float = math.inf
     lower: float = 0.0
     polished: Solution | None = field(default=None, repr=False)  # a known local optimum
+    decodings: dict[frozenset[int], Solution] = field(default_factory=dict, repr=False)
 
     def polish(self, share: float) -> None:
         """The local search from the best plan, for ``share`` of the time left; again only
@@ -233,7 +234,7 @@ class _Search:
         """The local search from the decoder's plan of a master assignment: the master's
         assignment is most often near the best, its decoded plan far from it (packing
         orders, fine grids), and a few moves bring it close."""
-        start = decoded(self.problem, human)
+        start = self._decoded(human)
         budget = self.deadline.sooner(LOCAL_SEARCH_SHARE * self.deadline.left())
         self.offer(improved(self.problem, start, budget).plan)
 
@@ -284,10 +285,17 @@ class _Search:
         """The full model with the assignment fixed, started from the decoder's plan."""
         fixed = full.with_assignment(human)
         known = self.plan is not None and self.plan.human == human
-        plan = self.plan if known and self.plan is not None else decoded(self.problem, human)
+        plan = self.plan if known and self.plan is not None else self._decoded(human)
         start = to_schedule(self.problem, plan)
         full.add_hint(start, self.options.symmetry_breaking, fixed)
         return fixed
+
+    def _decoded(self, human: frozenset[int]) -> Solution:
+        """The decoder's plan of an assignment, made once, by the deadline (on a very large
+        kit it may not be done by then: the human-only plan stands in)."""
+        if human not in self.decodings:
+            self.decodings[human] = decoded(self.problem, human, self.deadline.end)
+        return self.decodings[human]
 
     def _solve_fixed(
         self,
