@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import itertools
 import json
 import math
 import os
@@ -408,6 +409,23 @@ def overrun(count: int) -> None:
         )
 
 
+def quality(
+    kits: list[Instance],
+    limit: float,
+    references: References,
+    options: CpSatOptions | None = None,
+) -> tuple[list[float], list[Run]]:
+    """Each kit solved within ``limit``: how far off its best known plan, and the run."""
+    offs, runs = [], []
+    for kit in kits:
+        run = timed_solve(kit, limit, options=options)
+        references.offer(kit, run.objective)
+        best = references.best(kit)
+        offs.append((run.objective - best) / best)
+        runs.append(run)
+    return offs, runs
+
+
 def anytime(counts: dict[int, int], references: References) -> None:
     """The plan's distance from the best known when the time runs out (issue 10)."""
     for n, limit in ANYTIME:
@@ -422,14 +440,7 @@ def anytime(counts: dict[int, int], references: References) -> None:
         print("|---|---|---|---|---|---|---|")
         target = 0.01 if n <= 20 else 0.02
         for family in FAMILIES:
-            kits = family_kits(family, n, counts[n])
-            offs, runs = [], []
-            for kit in kits:
-                run = timed_solve(kit, limit)
-                references.offer(kit, run.objective)
-                best = references.best(kit)
-                offs.append((run.objective - best) / best)
-                runs.append(run)
+            offs, runs = quality(family_kits(family, n, counts[n]), limit, references)
             print(
                 f"| {family} | {sum(r.status == Status.OPTIMAL for r in runs)}/{len(runs)} | "
                 f"{quantile(offs, 0.95):.2%} | {max(offs):.2%} | {statistics.mean(offs):.2%} | "
@@ -475,16 +486,61 @@ def steps(counts: dict[int, int], references: References) -> None:
         current = dict(options)
         for label, switch in added:
             current.update(switch)
-            offs, proven = [], 0
-            for kit in kits:
-                run = timed_solve(kit, limit, options=CpSatOptions(**current))  # type: ignore[arg-type]
-                references.offer(kit, run.objective)
-                best = references.best(kit)
-                offs.append((run.objective - best) / best)
-                proven += run.status == Status.OPTIMAL
+            offs, runs = quality(kits, limit, references, CpSatOptions(**current))  # type: ignore[arg-type]
+            proven = sum(r.status == Status.OPTIMAL for r in runs)
             print(
                 f"| {n} objects, {limit:g} s, {len(kits)} kits | {label} | {proven}/{len(kits)} | "
                 f"{quantile(offs, 0.95):.2%} | {max(offs):.2%} | {statistics.mean(offs):.2%} |",
+                flush=True,
+            )
+    print(f"\n({load()} at the end)")
+
+
+def unseen_packing(n: int, count: int) -> list[Instance]:
+    """Kits of the packing family from other seeds than the ones the steps were tried on."""
+    rng = random.Random(f"unseen/{Family.PACKING}/{n}")
+    return [family_instance(Family.PACKING, rng, n) for _ in range(count)]
+
+
+def one_chain(n: int, count: int) -> list[Instance]:
+    """Kits the generator does not make: the thesis's kits with half their objects, drawn
+    at random, in one packing chain (the generator's packing orders are short)."""
+    rng = random.Random(f"chain/{n}")
+    kits = []
+    for _ in range(count):
+        data = random_instance(rng, n, first=rng.random() < 0.5).model_dump(
+            mode="json", exclude_none=True
+        )
+        chain = rng.sample([o["id"] for o in data["objects"]], n // 2)
+        after = dict(itertools.pairwise(chain))
+        for o in data["objects"]:
+            if o["id"] in after:
+                o["before"] = [after[o["id"]]]
+        kits.append(Instance.model_validate(data))
+    return kits
+
+
+def unseen(count: int, references: References) -> None:
+    """The anytime quality on kits its steps were not tried on while they were made."""
+    print(f"\n### Quality at the time limit on kits the steps were not tried on ({load()})\n")
+    print(
+        "| kits | objects, limit | proven | off the best known: p95 | max | mean "
+        "| kits within the target |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    chain_count = max(2, count * 5 // 8)
+    for label, make, kit_count in (
+        ("`packing`, other seeds", unseen_packing, count),
+        ("half the objects in one packing chain", one_chain, chain_count),
+    ):
+        for n, limit in ANYTIME:
+            offs, runs = quality(make(n, kit_count), limit, references)
+            target = 0.01 if n <= 20 else 0.02
+            print(
+                f"| {label} | {n}, {limit:g} s | "
+                f"{sum(r.status == Status.OPTIMAL for r in runs)}/{len(runs)} | "
+                f"{quantile(offs, 0.95):.2%} | {max(offs):.2%} | {statistics.mean(offs):.2%} | "
+                f"{sum(o <= target for o in offs)}/{len(offs)} |",
                 flush=True,
             )
     print(f"\n({load()} at the end)")
@@ -499,7 +555,17 @@ def fill_references(counts: dict[int, int], references: References) -> None:
     print(f"\n{proven}/{len(kits)} references proven optimal")
 
 
-SECTIONS = ("latency", "large", "ablation", "warm", "families", "overrun", "anytime", "steps")
+SECTIONS = (
+    "latency",
+    "large",
+    "ablation",
+    "warm",
+    "families",
+    "overrun",
+    "anytime",
+    "steps",
+    "unseen",
+)
 
 
 def main() -> None:
@@ -541,6 +607,9 @@ def main() -> None:
     if "steps" in sections:
         with published("scheduler-steps", docs):
             steps({20: 1, 40: 1} if args.quick else {20: 6, 40: 3}, references)
+    if "unseen" in sections:
+        with published("scheduler-unseen", docs):
+            unseen(2 if args.quick else 16, references)
     print(f"\n(benchmark took {time.perf_counter() - started:.0f} s)")
 
 
