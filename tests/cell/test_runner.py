@@ -6,6 +6,7 @@ import asyncio
 import contextlib
 import logging
 import socket
+import sqlite3
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -65,6 +66,26 @@ def test_a_robot_not_reached_leaves_no_run(
         CellStartError, match=r"--robot: cannot reach the robot at .* within 0\.3 s"
     ):
         run(cell.start())
+    assert store.runs() == []
+
+
+def test_a_locked_store_leaves_no_run_and_says_so_in_one_line(
+    run: Any, station: Station, store: RunStore, fast_timing: DriverTiming
+) -> None:
+    """Another process holding the store's lock at start-up: the cell waits its store
+    patience for it, then refuses to start, in one line, with no run left behind."""
+    setup = cell_setup(station, Mode.ONLINE, store_patience=0.2)
+    cell = LiveCell(setup, embedded(station, fast_timing), store, PLANNER)
+    with contextlib.closing(
+        sqlite3.connect(store.engine.url.database, isolation_level=None)
+    ) as lock:
+        lock.execute("BEGIN IMMEDIATE")
+        with pytest.raises(
+            CellStartError, match=r"^--db: .* in 0\.2 s: database is locked; no run"
+        ) as failed:
+            run(cell.start())
+        lock.execute("ROLLBACK")
+    assert "\n" not in str(failed.value)
     assert store.runs() == []
 
 

@@ -110,6 +110,30 @@ def test_a_lease_told_how_long_to_wait_for_the_lock_fails_in_one_line(store: Run
     assert store.lease(run, NOW + 1) is None
 
 
+def test_a_coordinator_starting_waits_for_the_lock_no_longer_than_asked(store: RunStore) -> None:
+    """Beginning a live run, or taking over one to resume, while another holds the lock:
+    refused in one line after the wait asked for (a cell's start-up, bounded by its store
+    patience), nothing created."""
+    holder = owner("first")
+    run = live_run(store, None)
+    before = [r.id for r in store.runs()]  # a PostgreSQL server serves a whole session
+    with runs_locked(store):
+        with pytest.raises(StoreError, match=r"did not take a new run in 0\.1 s") as failed:
+            store.begin(
+                kind=RunKind.LIVE,
+                mode=Mode.ONLINE,
+                station="s",
+                config=RunConfig(),
+                lease=(holder, NOW),
+                lock_wait=0.1,
+            )
+        assert "\n" not in str(failed.value) and "INSERT" not in str(failed.value)
+        with pytest.raises(StoreError, match="the run store failed over a lease"):
+            store.acquire_lease(run, holder, NOW, 10.0, lock_wait=0.1)
+    assert [r.id for r in store.runs()] == before
+    assert store.acquire_lease(run, holder, NOW, 10.0, lock_wait=0.1) is None
+
+
 def test_the_lease_of_a_coordinator_that_is_gone_is_taken_at_once(store: RunStore) -> None:
     gone = subprocess.run(
         [sys.executable, "-c", "import os; print(os.getpid())"],

@@ -424,6 +424,7 @@ class Coordinator:
                 label="live cell",
                 worker=self.setup.worker,
                 lease=(self.owner, self.time_source.time()),
+                lock_wait=self.setup.store_patience,
             ).run_id
         )
         self._leased = True
@@ -449,7 +450,11 @@ class Coordinator:
         if summary.config.epoch is None:
             raise ResumeError(f"run {run_id} did not record when its clock started")
         taken = self.store.acquire_lease(
-            run_id, self.owner, self.time_source.time(), self.lease_seconds
+            run_id,
+            self.owner,
+            self.time_source.time(),
+            self.lease_seconds,
+            lock_wait=self.setup.store_patience,
         )
         self._leased = True
         try:

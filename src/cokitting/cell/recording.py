@@ -25,6 +25,7 @@ from sqlalchemy.exc import OperationalError
 
 from cokitting.cell.defaults import DEFAULT_STORE_PATIENCE
 from cokitting.store import LogEntry, RunStatus, RunWriter
+from cokitting.store.errors import said
 
 log = logging.getLogger(__name__)
 
@@ -63,13 +64,6 @@ class _Job:
             writer.finish()
         else:
             writer.fail(self.end[1], status=self.end[0])
-
-
-def _refusal(error: OperationalError) -> str:
-    """What the database said, in one line: its first (PostgreSQL's next lines quote the
-    statement, which is for the log, not for the screens)."""
-    said = str(error.orig) if error.orig is not None else str(error)
-    return said.strip().splitlines()[0] if said.strip() else type(error).__name__
 
 
 class PatientWriter:
@@ -184,7 +178,7 @@ class PatientWriter:
                 now = time.monotonic()
                 first_refusal = now if first_refusal is None else first_refusal
                 delayed = max(now - first_refusal, 1e-6)
-                problem = _refusal(exc)
+                problem = said(exc)
                 failed = self.state.failed or delayed > self.patience
                 self._set(StoreState(self._jobs.qsize(), delayed, problem, failed))
                 if self._closing.wait(delay):  # closing: try again soon, not at the backoff's

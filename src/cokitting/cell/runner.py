@@ -175,7 +175,15 @@ class LiveCell:
         except LeaseHeldError as exc:
             self.coordinator = None
             raise CellStartError(_held(exc)) from None
-        except (ResumeError, StoreError) as exc:
+        except StoreError as exc:
+            self.coordinator = None
+            kept = (
+                "no run was started"
+                if resume is None
+                else f"run {resume} stays in the store (--fresh starts anew without it)"
+            )
+            raise CellStartError(f"--db: {exc}; {kept}") from None
+        except ResumeError as exc:
             self.coordinator = None
             raise CellStartError(
                 f"cannot resume the station's last run: {exc}; start anew with --fresh"

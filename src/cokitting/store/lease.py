@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from sqlalchemy import Connection, Engine, select, update
 from sqlalchemy.exc import SQLAlchemyError
 
-from cokitting.store.errors import StoreError
+from cokitting.store.errors import StoreError, said
 from cokitting.store.schema import RunRow
 
 #: How long a lease lasts without a heartbeat [s].
@@ -180,6 +180,4 @@ def _connection(engine: Engine) -> Iterator[Connection]:
         with engine.connect() as connection:
             yield connection
     except SQLAlchemyError as exc:
-        said = str(getattr(exc, "orig", None) or exc).strip()
-        first = said.splitlines()[0] if said else type(exc).__name__  # not the statement
-        raise StoreError(f"the run store failed over a lease: {first}") from None
+        raise StoreError(f"the run store failed over a lease: {said(exc)}") from None

@@ -36,7 +36,7 @@ from sqlalchemy import (
     inspect,
     select,
 )
-from sqlalchemy.exc import ArgumentError, NoSuchModuleError, SQLAlchemyError
+from sqlalchemy.exc import ArgumentError, NoSuchModuleError, OperationalError, SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from cokitting.execution import (
@@ -61,7 +61,7 @@ from cokitting.store.codec import (
     source_of,
 )
 from cokitting.store.config import RunConfig
-from cokitting.store.errors import StoreError
+from cokitting.store.errors import StoreError, said
 from cokitting.store.lease import (
     LEASE_SECONDS,
     Lease,
@@ -308,10 +308,12 @@ class RunStore:
         status: RunStatus = RunStatus.RUNNING,
         worker: str = "",
         lease: tuple[Owner, float] | None = None,
+        lock_wait: float | None = None,
     ) -> RunWriter:
         """Create a run (running, or queued for a writer to start later) and return the
         recorder that fills it in; ``worker`` is whose picks it records; ``lease``: (its
-        owner, now), the run is created held."""
+        owner, now), the run is created held. With ``lock_wait``, `StoreError` once the
+        store's lock is held that long by another."""
         self._writable()
         row = RunRow(
             created_at=_now(),
@@ -327,10 +329,16 @@ class RunStore:
             worker=worker,
             lease=None if lease is None else new_lease(*lease),
         )
-        with Session(self.engine) as session:
-            session.add(row)
-            session.commit()
-            run_id = row.id
+        try:
+            with Session(self._engine_waiting(lock_wait)) as session:
+                session.add(row)
+                session.commit()
+                run_id = row.id
+        except OperationalError as exc:
+            if lock_wait is None:
+                raise
+            waited = f"the run store did not take a new run in {lock_wait:g} s"
+            raise StoreError(f"{waited}: {said(exc)}") from None
         return RunWriter(self.engine, run_id)
 
     def writer(self, run_id: int, *, lock_wait: float | None = None) -> RunWriter:
