@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import httpx
@@ -36,6 +37,10 @@ def test_pages_views_and_presses(station: Station, tmp_path: Path) -> None:
             assert f'id="slot-{obj.id}"' in rack.text
         view = WorkerView.model_validate(client.get("/api/state").json())
         assert view.kits == 1
+        deadline = time.monotonic() + 60  # the first plan comes after the screens are up
+        while view.token is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+            view = WorkerView.model_validate(client.get("/api/state").json())
         SupervisorView.model_validate(client.get("/api/supervisor").json())
         # drawn in a process of its own, at a lower priority: the first is slow on a loaded machine
         assert client.get("/api/gantt.svg", timeout=120).text.startswith("<svg")
@@ -44,7 +49,7 @@ def test_pages_views_and_presses(station: Station, tmp_path: Path) -> None:
         assert client.post("/api/done", json={"token": 1, "extra": 2}).status_code == 422
         assert client.post("/api/done", content=b"not json").status_code == 422
         answer = client.post("/api/done", json={"token": view.token})
-        assert answer.status_code == 200
+        assert answer.status_code == 200, answer.text
         assert answer.json()["result"] in ("too_soon", "nothing_to_confirm")
         assert client.post("/api/done", json={}).status_code == 422  # a press names its token
 

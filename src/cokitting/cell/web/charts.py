@@ -14,6 +14,7 @@ import asyncio
 import contextlib
 import multiprocessing
 import os
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -23,14 +24,26 @@ from cokitting.cell.web.guard import CHART_FRESH_SECONDS, CHART_RUNNING, CHART_W
 
 #: How much lower the drawing process's priority is than the coordinator's (nice).
 DRAWING_NICENESS = 10
+#: How often the drawing process looks whether the cell's process is still there [s].
+PARENT_CHECK_SECONDS = 0.5
 
 
-def _drawing_process() -> None:
-    """The drawing process starts: it yields the processor to the coordinator's, and has
-    matplotlib imported before the first chart is asked for."""
+def _drawing_process(parent: int) -> None:
+    """The drawing process starts: it yields the processor to the coordinator's, ends
+    when the cell's process ``parent`` is gone, and has matplotlib imported before the
+    first chart is asked for."""
     with contextlib.suppress(OSError):
         os.nice(DRAWING_NICENESS)
+    threading.Thread(target=_end_with, args=(parent,), daemon=True, name="parent").start()
     import cokitting.cell.gantt  # noqa: F401, PLC0415
+
+
+def _end_with(parent: int) -> None:
+    """Exit once ``parent`` is gone: a cell killed with SIGKILL (a crash, ``kill -9``) would
+    otherwise leave its drawing process behind at every restart."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_CHECK_SECONDS)
+    os._exit(0)
 
 
 def draw(snapshot: CellSnapshot) -> str:
@@ -66,7 +79,10 @@ class ChartDrawer:
         if self._pool is None:
             context = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(
-                max_workers=CHART_RUNNING, mp_context=context, initializer=_drawing_process
+                max_workers=CHART_RUNNING,
+                mp_context=context,
+                initializer=_drawing_process,
+                initargs=(os.getpid(),),
             )
             self._pool.submit(int)  # starts the process now, not on the first chart
         return self._pool
