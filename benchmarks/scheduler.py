@@ -543,6 +543,15 @@ def unseen(count: int, references: References) -> None:
                 f"{sum(o <= target for o in offs)}/{len(offs)} |",
                 flush=True,
             )
+    kits = unseen_packing(20, count + 4)
+    runs = [timed_solve(kit, 10.0) for kit in kits]
+    walls = [run.wall for run in runs]
+    print(
+        f"\nProof times of {len(kits)} 20-object `packing` kits of other seeds (10 s limit): "
+        f"median {statistics.median(walls) * 1000:.0f} ms, p95 {quantile(walls, 0.95) * 1000:.0f}"
+        f" ms, max {max(walls) * 1000:.0f} ms, "
+        f"{sum(run.status == Status.OPTIMAL for run in runs)}/{len(runs)} proven."
+    )
     print(f"\n({load()} at the end)")
 
 
