@@ -95,6 +95,17 @@ def _held(error: LeaseHeldError) -> str:
     return f"{error}: stop that coordinator, or start again once its lease has run out"
 
 
+def _not_begun(error: StoreError | ResumeError, resume: int | None) -> str:
+    """Why the run (``resume``: the one to resume, if any) could not be begun or resumed."""
+    if isinstance(error, LeaseHeldError):
+        return _held(error)
+    if isinstance(error, ResumeError):
+        return f"cannot resume the station's last run: {error}; start anew with --fresh"
+    if resume is None:
+        return f"--db: {error}; no run was started"
+    return f"--db: {error}; run {resume} stays in the store (--fresh starts anew without it)"
+
+
 class LiveCell:
     """Start with `start`, then `close`; `url` is where the worker's screen is."""
 
@@ -172,22 +183,9 @@ class LiveCell:
         )
         try:
             await self.coordinator.start()
-        except LeaseHeldError as exc:
+        except (StoreError, ResumeError) as exc:
             self.coordinator = None
-            raise CellStartError(_held(exc)) from None
-        except StoreError as exc:
-            self.coordinator = None
-            kept = (
-                "no run was started"
-                if resume is None
-                else f"run {resume} stays in the store (--fresh starts anew without it)"
-            )
-            raise CellStartError(f"--db: {exc}; {kept}") from None
-        except ResumeError as exc:
-            self.coordinator = None
-            raise CellStartError(
-                f"cannot resume the station's last run: {exc}; start anew with --fresh"
-            ) from None
+            raise CellStartError(_not_begun(exc, resume)) from None
         access = WebAccess(self.options.host, self.options.allowed_hosts)
         config = uvicorn.Config(
             create_app(self.coordinator, access, self.charts),

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from ortools.sat.python import cp_model
 
-from cokitting.model import Status
+from cokitting.model import Instance, Status
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.cpsat import DEFAULT_OPTIONS, solve_cpsat
 from cokitting.scheduling.cpsat import search as search_module
@@ -27,7 +27,21 @@ from cokitting.scheduling.cpsat.search import (
 from cokitting.scheduling.deadline import Deadline
 from cokitting.scheduling.generate import FAMILIES, Family, family_instance
 from cokitting.scheduling.heuristic import heuristic_solution
+from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import to_schedule
+
+
+def _from_the_heuristic(
+    family: Family, seed: int, n: int, seconds: float
+) -> tuple[Instance, Problem, FullModel, _Search]:
+    """A kit of ``family``, its full model, and a search of ``seconds`` holding the
+    heuristic's plan."""
+    instance = family_instance(family, random.Random(seed), n)
+    problem = build_problem(instance)
+    full = FullModel(problem, DEFAULT_OPTIONS, Layout.of(problem))
+    search = _Search(problem, DEFAULT_OPTIONS, Deadline.after(seconds))
+    search.offer(heuristic_solution(problem))
+    return instance, problem, full, search
 
 
 @settings(max_examples=30, deadline=None)
@@ -41,11 +55,7 @@ from cokitting.scheduling.solution import to_schedule
 def test_a_neighbourhood_keeps_the_others_agents_and_order(
     seed: int, n: int, family: Family, kind: int, size: int
 ) -> None:
-    instance = family_instance(family, random.Random(seed), n)
-    problem = build_problem(instance)
-    full = FullModel(problem, DEFAULT_OPTIONS, Layout.of(problem))
-    search = _Search(problem, DEFAULT_OPTIONS, Deadline.after(60))
-    search.offer(heuristic_solution(problem))
+    instance, problem, full, search = _from_the_heuristic(family, seed, n, 60)
     assert search.plan is not None
     human, starts = search._ticks(search.plan)
     free = _NEIGHBOURHOODS[kind](problem, starts, size, random.Random(seed))
@@ -73,11 +83,7 @@ def test_a_neighbourhood_keeps_the_others_agents_and_order(
 def test_the_neighbourhood_search_never_makes_the_plan_worse(
     seed: int, n: int, family: Family
 ) -> None:
-    instance = family_instance(family, random.Random(seed), n)
-    problem = build_problem(instance)
-    full = FullModel(problem, DEFAULT_OPTIONS, Layout.of(problem))
-    search = _Search(problem, DEFAULT_OPTIONS, Deadline.after(0.3))
-    search.offer(heuristic_solution(problem))
+    instance, problem, full, search = _from_the_heuristic(family, seed, n, 0.3)
     start = search.value
     search.neighbourhoods(full, 1.0)
     assert search.plan is not None and search.value <= start

@@ -180,6 +180,13 @@ class _Search:
         """A kit with a packing order, from MASTER_POLISH_FROM objects."""
         return bool(self.problem.precedence) and self.problem.n >= MASTER_POLISH_FROM
 
+    @property
+    def strong_checks(self) -> bool:
+        """Whether an assignment's checks use CP-SAT's strong no-overlap propagation: with
+        a packing order, under MASTER_POLISH_FROM objects."""
+        precedence = bool(self.problem.precedence)
+        return self.options.strong_propagation and precedence and not self.large_packing
+
     def decompose(self, full: FullModel, layout: Layout, polish: bool) -> None:
         """The master rounds; ``polish``: the local search after the first, if it did not
         prove the optimum (most kits are proven in the first round: they need no polish)."""
@@ -307,7 +314,7 @@ class _Search:
         """Solve a model whose assignment is fixed; ``in_time_order``: that assignment,
         whose picks are then placed earliest start first."""
         solver = _solver(stop, self.options, lp_search=False)
-        if self.options.strong_propagation and self.problem.precedence and not self.large_packing:
+        if self.strong_checks:
             solver.parameters.use_strong_propagation_in_disjunctive = True
         if in_time_order is not None:
             starts = (
