@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import random
+import signal
+import subprocess
+import sys
 import threading
 import time
 
@@ -60,9 +63,11 @@ def test_milp_answers_at_the_deadline_while_highs_is_still_busy(
     problem = build_problem(instance)
     hint = solve(instance, time_limit=5)
     started = milp._started
+    solves: list[threading.Thread] = []
 
     def busy(highs: highspy.Highs) -> tuple[threading.Thread, threading.Event]:
         solve, _ = started(highs)
+        solves.append(solve)
         return solve, threading.Event()  # never set: HiGHS looks busy at the deadline
 
     monkeypatch.setattr(milp, "_started", busy)
@@ -70,5 +75,37 @@ def test_milp_answers_at_the_deadline_while_highs_is_still_busy(
     assert answer.status == Status.FEASIBLE and check(instance, answer).ok
     assert answer.objective is not None and hint.objective is not None
     assert answer.objective <= hint.objective + 1e-9
-    milp._wait_for_running()
-    assert not milp._RUNNING
+    [solve_thread] = solves
+    assert not solve_thread.daemon  # the interpreter waits for it before it exits
+    solve_thread.join(30)
+    assert not solve_thread.is_alive()
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_highs_long_before_its_deadline() -> None:
+    """An interrupted `milp` solve tells HiGHS to stop at its next check: the process then
+    ends, though the solve's limit is far off (the interpreter waits for HiGHS's thread)."""
+    script = (
+        "import random, sys\n"
+        "from cokitting.scheduling import build_problem\n"
+        "from cokitting.scheduling.generate import Family, family_instance\n"
+        "from cokitting.scheduling.milp import solve_milp\n"
+        "problem = build_problem(family_instance(Family.MIXED, random.Random(1), 40))\n"
+        "print('solving', flush=True)\n"
+        "try:\n"
+        "    solve_milp(problem, 600.0)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+        "    sys.exit(130)\n"
+        "print('solved', flush=True)\n"
+    )
+    process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert process.stdout is not None
+    assert process.stdout.readline().strip() == "solving"
+    time.sleep(3.0)  # the model built (some 0.2 s), HiGHS under way
+    process.send_signal(signal.SIGINT)
+    try:
+        code = process.wait(timeout=120)
+    finally:
+        process.kill()
+    assert code == 130 and process.stdout.read().strip() == "interrupted"

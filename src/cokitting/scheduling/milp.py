@@ -12,7 +12,6 @@ the robot picks one of them.
 
 from __future__ import annotations
 
-import atexit
 import contextlib
 import os
 import threading
@@ -202,30 +201,10 @@ class _Incumbents:
         self.plan = self.milp.plan_of(values, Status.FEASIBLE, None)
 
 
-#: HiGHS solves still running after their caller returned at the deadline: each stops at
-#: its next interrupt check; the interpreter waits for them before it exits.
-_RUNNING: set[threading.Thread] = set()
-_RUNNING_LOCK = threading.Lock()
-
-
-def _finish(solve: threading.Thread) -> None:
-    """Wait for a HiGHS solve left running, then forget it."""
-    solve.join()
-    with _RUNNING_LOCK:
-        _RUNNING.discard(solve)
-
-
-@atexit.register
-def _wait_for_running() -> None:
-    with _RUNNING_LOCK:
-        running = list(_RUNNING)
-    for solve in running:
-        _finish(solve)
-
-
 def _started(highs: highspy.Highs) -> tuple[threading.Thread, threading.Event]:
     """HiGHS solving in a thread of its own (it lets go of the interpreter meanwhile), and
-    the event set when it is done."""
+    the event set when it is done. Not a daemon: a solve left running at the deadline stops
+    at HiGHS's next interrupt check, and the interpreter waits for it before it exits."""
     done = threading.Event()
 
     def run() -> None:
@@ -234,16 +213,9 @@ def _started(highs: highspy.Highs) -> tuple[threading.Thread, threading.Event]:
         finally:
             done.set()
 
-    solve = threading.Thread(target=run, name="highs", daemon=True)
+    solve = threading.Thread(target=run, name="highs")
     solve.start()
     return solve, done
-
-
-def _left_running(solve: threading.Thread) -> None:
-    """Keep a solve known as running until it ends."""
-    with _RUNNING_LOCK:
-        _RUNNING.add(solve)
-    threading.Thread(target=_finish, args=(solve,), daemon=True).start()
 
 
 def solve_milp(
@@ -274,9 +246,10 @@ def solve_milp(
     highs.setOptionValue("mip_heuristic_run_feasibility_jump", False)
     highs.setOptionValue("time_limit", max(deadline.left() - SOLVER_MARGIN, 0.001))
     stop = Deadline(deadline.end - SOLVER_MARGIN)
+    cancelled = threading.Event()
 
     def interrupt(event: Any) -> None:  # a highspy.cb.HighsCallbackEvent
-        if stop.passed:  # HiGHS checks its own limit too seldom (presolve, cuts)
+        if stop.passed or cancelled.is_set():  # HiGHS checks its own limit too seldom
             event.interrupt()
 
     found = _Incumbents(milp)
@@ -284,9 +257,13 @@ def solve_milp(
     highs.cbIpmInterrupt += interrupt
     highs.cbMipInterrupt += interrupt
     highs.cbMipImprovingSolution += found.take
-    solve, done = _started(highs)
-    if not done.wait(stop.left()):  # in a step that checks no limit: answer now
-        _left_running(solve)
+    _, done = _started(highs)
+    try:
+        finished = done.wait(stop.left())
+    except BaseException:  # Ctrl-C, say: HiGHS stops at its next check, not at the deadline
+        cancelled.set()
+        raise
+    if not finished:  # in a step that checks no limit: answer now
         return found.plan or fallback
     model_status = highs.getModelStatus()
     info = highs.getInfo()
