@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-PACKAGES = ("cokitting", "cokitting.execution")
+PACKAGES = ("cokitting", "cokitting.execution", "cokitting.simulation")
 
 
 def _stub_names(package: str) -> dict[str, str]:

@@ -84,9 +84,7 @@ def test_no_help_imports_a_solver_the_web_server_figures_or_the_database(
 ) -> None:
     imported: dict[str, list[str]] = {}
     for args in every_help():
-        # the studies' defaults are their modules', and those import the run store
-        heavy = tuple(m for m in HEAVY if args[0] != "study" or m != "sqlalchemy")
-        imported[" ".join(args)] = imported_by(*args, cwd=tmp_path, of=heavy + SOLVERS)
+        imported[" ".join(args)] = imported_by(*args, cwd=tmp_path, of=HEAVY + SOLVERS)
     assert len(imported) > len(COMMANDS)
     assert {args: modules for args, modules in imported.items() if modules} == {}
 

@@ -31,11 +31,17 @@ from cokitting.cli.app import (
     station_of,
 )
 from cokitting.cli.worker import DurationsOption
-from cokitting.simulation.alpha_study import KIT_SIZES, KITS_PER_SIZE
-from cokitting.simulation.experiment import CYCLES, MIN_OBJECTS
-from cokitting.simulation.layout_study import EVALUATIONS, POPULATION
-from cokitting.simulation.layout_study import SEEDS as LAYOUT_SEEDS
-from cokitting.simulation.worker_study import KITS, SEEDS
+from cokitting.simulation.defaults import (
+    ALPHA_KIT_SIZES,
+    ALPHA_KITS_PER_SIZE,
+    EXPERIMENT_CYCLES,
+    EXPERIMENT_MIN_OBJECTS,
+    LAYOUT_EVALUATIONS,
+    LAYOUT_POPULATION,
+    LAYOUT_SEEDS,
+    WORKER_KITS,
+    WORKER_SEEDS,
+)
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -145,9 +151,9 @@ def study_alpha_command(
     *,
     kits: Annotated[
         int, typer.Option(min=1, max=MAX_KITS, help="Random kits per kit size.")
-    ] = KITS_PER_SIZE,
+    ] = ALPHA_KITS_PER_SIZE,
     sizes: Annotated[str, typer.Option(help="Kit sizes, comma-separated.")] = ",".join(
-        map(str, KIT_SIZES)
+        map(str, ALPHA_KIT_SIZES)
     ),
     seed: SeedOption = 0,
     cluster: ClusterOption = "local",
@@ -216,10 +222,12 @@ def _alpha_tables(study: AlphaStudy, kits: int, alphas: Sequence[float]) -> list
 def study_experiment_command(
     station_file: StationArgument = None,
     *,
-    cycles: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kitting cycles.")] = CYCLES,
+    cycles: Annotated[
+        int, typer.Option(min=1, max=MAX_KITS, help="Kitting cycles.")
+    ] = EXPERIMENT_CYCLES,
     objects: Annotated[
         int, typer.Option(min=1, max=MAX_KIT_OBJECTS, help="Objects to pick per cycle, at least.")
-    ] = MIN_OBJECTS,
+    ] = EXPERIMENT_MIN_OBJECTS,
     seed: SeedOption = 0,
     cluster: ClusterOption = "local",
     workers: WorkersOption = None,
@@ -299,10 +307,10 @@ def study_worker_command(
             "for several (default: all).",
         ),
     ] = None,
-    kits: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kits per shift.")] = KITS,
+    kits: Annotated[int, typer.Option(min=1, max=MAX_KITS, help="Kits per shift.")] = WORKER_KITS,
     seeds: Annotated[
         int, typer.Option(min=1, max=MAX_KITS, help="Shifts per profile, one per seed.")
-    ] = SEEDS,
+    ] = WORKER_SEEDS,
     seed: SeedOption = 0,
     cluster: ClusterOption = "local",
     workers: WorkersOption = None,
@@ -388,7 +396,7 @@ def study_layout_command(
     *,
     evaluations: Annotated[
         int, typer.Option(min=2, help="Layouts to evaluate, at most (the station's among them).")
-    ] = EVALUATIONS,
+    ] = LAYOUT_EVALUATIONS,
     time_budget: Annotated[
         float | None,
         typer.Option(min=0, help="Seconds: no batch of layouts starts after them."),
@@ -399,7 +407,7 @@ def study_layout_command(
     ] = None,
     population: Annotated[
         int, typer.Option(min=2, help="Layouts evaluated at a time (a batch).")
-    ] = POPULATION,
+    ] = LAYOUT_POPULATION,
     seed: SeedOption = 0,
     cluster: ClusterOption = "local",
     workers: WorkersOption = None,

@@ -4,28 +4,12 @@
 `agents` are the seeded simulated worker and robot; `run` runs a station; `alpha_study`
 and `experiment` regenerate the studies of thesis chapter 5 over the machine's cores.
 Nothing here prints: the studies report progress through a callback (the CLI draws it).
+
+The package's names are those its stub (``__init__.pyi``) imports, each imported from its
+module when first used, so that a command's help can show a study's defaults without
+importing the run store and the solvers.
 """
 
-from cokitting.simulation.agents import SimulatedHuman, SimulatedRobot
-from cokitting.simulation.alpha_study import AlphaStudy, alpha_study
-from cokitting.simulation.experiment import Experiment, experiment
-from cokitting.simulation.recorded import RecordedRun, run_with_baseline
-from cokitting.simulation.run import SimulationResult, StationRun, cell_for, simulate
-from cokitting.simulation.simulator import SimulatedCell, drive
+import lazy_loader
 
-__all__ = [
-    "AlphaStudy",
-    "Experiment",
-    "RecordedRun",
-    "SimulatedCell",
-    "SimulatedHuman",
-    "SimulatedRobot",
-    "SimulationResult",
-    "StationRun",
-    "alpha_study",
-    "cell_for",
-    "drive",
-    "experiment",
-    "run_with_baseline",
-    "simulate",
-]
+__getattr__, __dir__, __all__ = lazy_loader.attach_stub(__name__, __file__)

@@ -16,12 +16,11 @@ from cokitting.execution import SolverPlanner, change_percent
 from cokitting.model import Instance, KitObject, Schedule
 from cokitting.scheduling import human_only_plan
 from cokitting.simulation.cluster import TaskRunner, raise_if_stopped, run_all
+from cokitting.simulation.defaults import ALPHA_KIT_SIZES, ALPHA_KITS_PER_SIZE
 from cokitting.station import Station, StrainFunction
 
 #: alpha from 1.0 down to 0.1 in steps of 0.1, as in the thesis.
 ALPHAS = tuple(round(1.0 - 0.1 * k, 1) for k in range(10))
-KIT_SIZES = (3, 6, 9)
-KITS_PER_SIZE = 100
 #: The size of the kit of Table 5.1 and Fig. 5.7.
 TABLE_KIT_SIZE = 8
 
@@ -181,8 +180,8 @@ def alpha_study(
     station: Station,
     *,
     strain: StrainFunction | None = None,
-    kits: int = KITS_PER_SIZE,
-    sizes: Sequence[int] = KIT_SIZES,
+    kits: int = ALPHA_KITS_PER_SIZE,
+    sizes: Sequence[int] = ALPHA_KIT_SIZES,
     alphas: Sequence[float] = ALPHAS,
     seed: int = 0,
     runner: TaskRunner | None = None,

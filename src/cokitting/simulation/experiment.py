@@ -29,12 +29,10 @@ from cokitting.execution import (
     change_percent,
 )
 from cokitting.simulation.cluster import TaskRunner, WorkerLostError, raise_if_stopped, run_all
+from cokitting.simulation.defaults import EXPERIMENT_CYCLES, EXPERIMENT_MIN_OBJECTS
 from cokitting.simulation.run import SimulationResult, StationRun
 from cokitting.station import RandomKits, Station, StrainFunction
 from cokitting.store import ExperimentTag, RunConfig, RunKind, RunStatus, RunStore
-
-CYCLES = 3
-MIN_OBJECTS = 100
 
 
 @dataclass(frozen=True)
@@ -184,7 +182,7 @@ def cycle_seed(seed: int, cycle: int) -> int:
 
 
 def cycle_orders(
-    station: Station, cycle: int, seed: int, min_objects: int = MIN_OBJECTS
+    station: Station, cycle: int, seed: int, min_objects: int = EXPERIMENT_MIN_OBJECTS
 ) -> list[tuple[str, ...]]:
     """Random kits for one cycle, as many as it takes to pick at least ``min_objects``."""
     spec = station.kits.random or RandomKits()
@@ -232,8 +230,8 @@ def experiment(
     station: Station,
     *,
     strain: StrainFunction | None = None,
-    cycles: int = CYCLES,
-    min_objects: int = MIN_OBJECTS,
+    cycles: int = EXPERIMENT_CYCLES,
+    min_objects: int = EXPERIMENT_MIN_OBJECTS,
     seed: int = 0,
     variants: Sequence[Variant] = VARIANTS,
     runner: TaskRunner | None = None,

@@ -40,15 +40,13 @@ import numpy as np
 
 from cokitting.execution import KitMetrics, Mode, RunMetrics
 from cokitting.simulation.cluster import TaskRunner, run_all
+from cokitting.simulation.defaults import LAYOUT_EVALUATIONS, LAYOUT_POPULATION, LAYOUT_SEEDS
 from cokitting.simulation.experiment import StopPoints, cycle_seed
 from cokitting.simulation.run import StationRun
 from cokitting.simulation.worker_study import nominal_bounds
 from cokitting.station import Station
 from cokitting.station.slots import moved_durations
 
-EVALUATIONS = 100
-SEEDS = 3
-POPULATION = 8
 #: The seeds of the held-out check start here (the search's are 0, 1, ...).
 HELD_OUT = 1000
 
@@ -249,11 +247,11 @@ def _mutated(station: Station, parent: Layout, rng: np.random.Generator, moves: 
 def layout_study(
     station: Station,
     *,
-    evaluations: int = EVALUATIONS,
+    evaluations: int = LAYOUT_EVALUATIONS,
     time_budget: float | None = None,
-    seeds: int = SEEDS,
+    seeds: int = LAYOUT_SEEDS,
     kits: int | None = None,
-    population: int = POPULATION,
+    population: int = LAYOUT_POPULATION,
     seed: int = 0,
     runner: TaskRunner | None = None,
     progress: Callable[[int, int], None] | None = None,

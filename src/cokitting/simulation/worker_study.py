@@ -30,6 +30,7 @@ from cokitting.model import Agent, Instance
 from cokitting.scheduling import build_problem
 from cokitting.simulation.agents import WorkState
 from cokitting.simulation.cluster import TaskRunner
+from cokitting.simulation.defaults import WORKER_KITS, WORKER_SEEDS
 from cokitting.simulation.experiment import (
     BASELINE,
     CycleRun,
@@ -42,8 +43,6 @@ from cokitting.station import RandomKits, Station, StrainFunction
 from cokitting.station.profiles import HUMAN_PROFILES, HumanProfile
 from cokitting.store import ExperimentTag, RunConfig, RunKind
 
-KITS = 100
-SEEDS = 3
 PROFILES = tuple(HUMAN_PROFILES)
 
 
@@ -185,8 +184,8 @@ def worker_study(
     *,
     strain: StrainFunction | None = None,
     profiles: Sequence[str] = PROFILES,
-    kits: int = KITS,
-    seeds: int = SEEDS,
+    kits: int = WORKER_KITS,
+    seeds: int = WORKER_SEEDS,
     seed: int = 0,
     variants: Sequence[WorkerVariant] = VARIANTS,
     runner: TaskRunner | None = None,
