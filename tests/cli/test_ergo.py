@@ -241,3 +241,17 @@ def test_bad_skeleton_files_exit_2_with_one_line(tmp_path: Path) -> None:
         "ergo", "video", "v.mp4", "--model", "no.task", "-o", str(tmp_path / "v.csv")
     )
     assert code == 2 and ("MediaPipe" in stderr or "--model" in stderr)
+
+
+def test_pose_refuses_an_existing_file_before_posing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("posed, though the file is there")
+
+    monkeypatch.setattr("cokitting.cli.ergo.pick_postures", never)
+    path = tmp_path / "poses.csv"
+    path.write_text("kept\n")
+    code, stdout, stderr = cokit("ergo", "pose", "--worker-height", "172", "-o", str(path))
+    assert code == 2 and "exists; pass --force" in stderr and stdout == ""
+    assert path.read_text() == "kept\n"

@@ -91,7 +91,6 @@ from cokitting.execution import (
     FallbackNote,
     Fanout,
     HumanDone,
-    InputRecord,
     KitDone,
     KitDoneNote,
     KitRecord,
@@ -148,6 +147,7 @@ from cokitting.store import (
     StoredRun,
     StoreError,
     describe,
+    what_happened,
 )
 
 log = logging.getLogger(__name__)
@@ -338,7 +338,7 @@ class Coordinator:
         return None if self.writer is None else self.writer.run_id
 
     async def start(self) -> None:
-        """Begin the run (or resume it: `StartError` if another coordinator drives it, or
+        """Begin the run (or resume it: `LeaseHeldError` if another coordinator drives it, or
         `ResumeError` if it does not replay), and start the first kit (on START)."""
         self._loop = asyncio.get_running_loop()
         if self.resume_id is None:
@@ -803,7 +803,7 @@ class Coordinator:
             for at in timers:
                 self._arm(at)
             if isinstance(event, _SAID):
-                self._log_line(describe(InputRecord(0, event)).removeprefix("fed: "), event.time)
+                self._log_line(what_happened(event), event.time)
             self._publish()  # the screens at once; a robot pick goes out after, noted first
 
     def _feed_and_record(self, event: Event) -> list[Command]:

@@ -42,6 +42,7 @@ from cokitting.cell.link import (
     RobotRefused,
 )
 from cokitting.cell.protocol import (
+    MAX_INT,
     VERSIONS,
     Accepted,
     ControllerMessage,
@@ -345,7 +346,7 @@ class RobotDriver:
     async def _heartbeat(self, writer: asyncio.StreamWriter) -> None:
         while True:
             await asyncio.sleep(self.timing.heartbeat)
-            self._last_ping = next(self._nonce) % 1_000_000_000
+            self._last_ping = next(self._nonce) % (MAX_INT + 1)
             send_line(writer, Ping(nonce=self._last_ping).encode())
 
     def _check_answers(self) -> None:

@@ -228,7 +228,7 @@ class LiveCell:
             return None
         now = time.time()
         lease = self.store.lease(run, now)
-        if lease is not None and lease.owner.token != self.owner.token:
+        if lease is not None and not lease.held_by(self.owner):
             raise LeaseHeldError(run, lease, now)
         if self.options.fresh:
             interrupt(self.store, run, "a fresh run was started instead", self.owner, now)

@@ -91,7 +91,7 @@ def cell_setup(
         )
     orders = station.orders(kits, seed)
     settings = station.settings(mode)
-    chosen = durations or station.worker.durations
+    chosen = station.plan_durations(durations)
     config = RunConfig.of(
         station,
         mode,

@@ -270,7 +270,7 @@ def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
     to write (it is created if missing); one it cannot open fails the command."""
     from sqlalchemy.exc import SQLAlchemyError
 
-    from cokitting.store import OpenMode, RunStore, StoreError, database_error
+    from cokitting.store import OpenMode, RunStore, StoreError, said
 
     try:
         store = RunStore(url, mode=OpenMode.WRITE if write else OpenMode.READ)
@@ -283,7 +283,7 @@ def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
     except SQLAlchemyError as exc:
         fail(
             f"{store.url}: the run store cannot be used (read-only, or not shaped as a run "
-            f"store): {database_error(exc)}"
+            f"store): {said(exc)}"
         )
     finally:
         store.close()

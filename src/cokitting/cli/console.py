@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 from rich.console import Console
 from rich.markup import escape
 
+from cokitting.execution.indices import HIGHER_IS_BETTER, INDEX_NAMES
+
 if TYPE_CHECKING:  # imported where used: a command's --help imports none of them
     from rich.table import Table
 
@@ -25,10 +27,6 @@ if TYPE_CHECKING:  # imported where used: a command's --help imports none of the
 #: Results go to stdout; progress, notes and errors to stderr.
 out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False)
-
-LABELS = {"productivity": "productivity Λ [obj/s]", "strain": "strain E", "cost": "cost Δ"}
-#: Whether a higher value of the index is better.
-HIGHER_IS_BETTER = {"productivity": True, "strain": False, "cost": False}
 
 
 @dataclass
@@ -83,7 +81,7 @@ def summary_table(title: str, metrics: RunMetrics, baseline: RunMetrics | None) 
             base = f"{baseline.mean(index):.4f}"
             change = f"[{'green' if better else 'red'}]{percent:+.1f} %[/]"
         table.add_row(
-            escape(LABELS[index]),
+            escape(INDEX_NAMES[index]),
             f"{value:.4f}",
             base,
             change,

@@ -244,10 +244,15 @@ def _figure_path(option: str, path: Path | None) -> None:
         fail(f"{option}: {path}: use a {', '.join(FIGURE_SUFFIXES)} file")
 
 
-def _write_new(path: Path, text: str, force: bool) -> None:
-    """Write an output file; an existing file is kept unless ``force``."""
+def _refuse_existing(path: Path, force: bool) -> None:
+    """Fail, before any work, if the output file exists and ``force`` was not given."""
     if path.exists() and not force:
         fail(f"-o: {path} exists; pass --force to replace it")
+
+
+def _write_new(path: Path, text: str, force: bool) -> None:
+    """Write an output file; an existing file is kept unless ``force``."""
+    _refuse_existing(path, force)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")
@@ -487,8 +492,7 @@ def identify_command(
     force: Annotated[bool, typer.Option("--force", help="Replace an existing file.")] = False,
 ) -> None:
     """Identify A' and B per subject height and object height (thesis 3.2.3-3.3)."""
-    if output.exists() and not force:
-        fail(f"-o: {output} exists; pass --force to replace it")
+    _refuse_existing(output, force)
     loaded = [
         (
             path,
@@ -684,6 +688,7 @@ def pose_command(
     suffix = output.suffix.lower()
     if suffix not in POSE_SUFFIXES:
         fail(f"-o: {output}: use a {', '.join(POSE_SUFFIXES)} file")
+    _refuse_existing(output, force)
     reach_cm = 100 * max_reach_m(Body(worker_height / 100), arm)
     heights = [float(h) for h in np.arange(step, reach_cm, step)]
     with progress_bar("posing") as progress:
@@ -696,8 +701,6 @@ def pose_command(
             seed=seed,
             progress=progress,
         )
-    if output.exists() and not force:
-        fail(f"-o: {output} exists; pass --force to replace it")
     if suffix in (".csv", ".json"):
         recording = kinect_recording(picks, worker_height, arm)
         _write_new(
@@ -759,8 +762,7 @@ def video_command(
     suffix = output.suffix.lower()
     if suffix not in (".csv", ".json"):
         fail(f"-o: {output}: use a .csv or .json file")
-    if output.exists() and not force:
-        fail(f"-o: {output} exists; pass --force to replace it")
+    _refuse_existing(output, force)
     try:
         world, visibility, presence, times = pose_landmarks(Path(video), model)
         recording = landmark_recording(

@@ -156,12 +156,8 @@ def report_command(
     """Write the self-contained HTML report of a stored run."""
     from cokitting.cli.console import out
     from cokitting.report import write_run_report
-    from cokitting.store import StoreError
 
     path = output or Path("out") / f"run-{run}.html"
-    with opened_store(db) as store:
-        try:
-            write_run_report(store, run, path)
-        except StoreError as exc:
-            fail(str(exc))
+    with opened_store(db) as store:  # a run not in it fails the command there
+        write_run_report(store, run, path)
     out.print(f"report: {path}")

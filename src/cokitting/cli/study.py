@@ -31,6 +31,7 @@ from cokitting.cli.app import (
     station_of,
 )
 from cokitting.cli.worker import DurationsOption
+from cokitting.execution.indices import INDEX_SYMBOLS
 from cokitting.simulation.defaults import (
     ALPHA_KIT_SIZES,
     ALPHA_KITS_PER_SIZE,
@@ -56,7 +57,6 @@ if TYPE_CHECKING:
 StoreRunsOption = Annotated[
     bool, typer.Option("--store/--no-store", help="Record every run in the store.")
 ]
-SHORT_LABELS = {"productivity": "Λ [obj/s]", "strain": "E", "cost": "Δ"}
 
 study_app = command_group(
     name="study", help="The studies of chapter 5 on a station.", no_args_is_help=True
@@ -280,7 +280,7 @@ def _variants_table(result: Experiment) -> Table:
     table = Table(title=f"{result.cycles} cycles, {kits} kits, against the human alone")
     table.add_column("variant")
     for index in INDICES:
-        table.add_column(SHORT_LABELS[index], justify="right")
+        table.add_column(INDEX_SYMBOLS[index], justify="right")
         table.add_column("change", justify="right")
     table.add_column("Δ median", justify="right")
     table.add_column("T̄ vs first plan", justify="right")
@@ -371,7 +371,7 @@ def _worker_table(study: WorkerStudy) -> Table:
     table.add_column("profile")
     table.add_column("variant")
     for index in INDICES:
-        table.add_column(SHORT_LABELS[index], justify="right")
+        table.add_column(INDEX_SYMBOLS[index], justify="right")
         table.add_column("change", justify="right")
     table.add_column("D^h error at kit 30", justify="right")
     for profile in study.profiles:
@@ -474,7 +474,7 @@ def _layout_table(study: LayoutStudy) -> Table:
     table = Table(title=f"held-out seeds, {len(best.metrics.kits)} kits; moved: {len(study.moved)}")
     table.add_column("layout")
     for index in INDICES:
-        table.add_column(SHORT_LABELS[index], justify="right")
+        table.add_column(INDEX_SYMBOLS[index], justify="right")
         table.add_column("change", justify="right")
     for name, score in (("as given", baseline), ("best found", best)):
         cells = [name]

@@ -63,7 +63,7 @@ def read_worker_model(path: Path) -> tuple[WorkerDocument, LearnedDurations]:
 def chosen_durations(
     station: Station, durations: PlanDurations | None, worker_model: Path | None
 ) -> PlanDurations:
-    chosen = durations or station.worker.durations
+    chosen = station.plan_durations(durations)
     if worker_model is not None and chosen != PlanDurations.LEARNED:
         fail("--worker-model: the plans use nominal durations; add --durations learned")
     return chosen

@@ -36,7 +36,10 @@ from .executor import Settings as Settings
 from .executor import SolverPlanner as SolverPlanner
 from .executor import crosses as crosses
 from .executor import default_planner as default_planner
-from .metrics import INDICES as INDICES
+from .indices import HIGHER_IS_BETTER as HIGHER_IS_BETTER
+from .indices import INDEX_NAMES as INDEX_NAMES
+from .indices import INDEX_SYMBOLS as INDEX_SYMBOLS
+from .indices import INDICES as INDICES
 from .metrics import KitMetrics as KitMetrics
 from .metrics import RunMetrics as RunMetrics
 from .metrics import Spread as Spread

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cokitting.execution.indices import INDICES
 from cokitting.execution.records import KitRecord
 from cokitting.model import Agent
 
 #: The indices, by the names the JSON output and the store use.
-INDICES = ("productivity", "strain", "cost")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from cokitting.plots.gantt import Block, draw_timeline
 
 INDEX_LABELS = {
     "cost": "cost Δ (f̄ per kit)",
-    "productivity": "productivity Λ (λ per kit) [objects/s]",
+    "productivity": "productivity Λ (λ per kit) [obj/s]",
     "strain": "strain E (e per kit) [REBA per human pick]",
 }
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cokitting.execution import (
+    INDEX_NAMES,
     INDICES,
     KitMetrics,
     RunMetrics,
@@ -22,11 +23,16 @@ from cokitting.report.page import (
     section,
     table,
 )
-from cokitting.store import RobotPickResolvedNote, RunStore, StoredRun, describe
+from cokitting.store import (
+    RobotPickResolvedNote,
+    RunStore,
+    StoredRun,
+    describe,
+    what_happened,
+)
 
 #: How many kits the report draws one by one.
 TIMELINE_KITS = 8
-NAMES = {"productivity": "productivity Λ [objects/s]", "strain": "strain E", "cost": "cost Δ"}
 
 
 def _set_up(run: StoredRun) -> str:
@@ -58,7 +64,7 @@ def _indices(metrics: RunMetrics, baseline: RunMetrics | None) -> str:
     for index in INDICES:
         spread = metrics.spread(index)
         row: list[object] = [
-            NAMES[index],
+            INDEX_NAMES[index],
             number(metrics.mean(index)),
             number(spread.median),
             number(spread.q1),
@@ -130,7 +136,7 @@ def _decisions_table(run: StoredRun) -> str:
     rows: list[tuple[float, int, str, str]] = []
     for record in run.inputs:
         if isinstance(record.event, WorkerChose):
-            words = describe(record).removeprefix("fed: ")
+            words = what_happened(record.event)
             rows.append((record.time, record.kit + 1, "worker", words))
     for note in run.notes:
         if isinstance(note, RobotPickResolvedNote):

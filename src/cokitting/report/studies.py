@@ -6,7 +6,7 @@ from __future__ import annotations
 import statistics
 from collections.abc import Mapping
 
-from cokitting.execution import INDICES, change_percent
+from cokitting.execution import INDEX_SYMBOLS, INDICES, change_percent
 from cokitting.plots.runs import plan_evolution, weighted_boxplots
 from cokitting.plots.studies import (
     convergence_curves,
@@ -21,8 +21,6 @@ from cokitting.simulation.alpha_study import AlphaStudy
 from cokitting.simulation.experiment import BASELINE, Experiment
 from cokitting.simulation.layout_study import LayoutStudy, Score
 from cokitting.simulation.worker_study import CONVERGING, WorkerStudy
-
-NAMES = {"productivity": "Λ [objects/s]", "strain": "E", "cost": "Δ"}
 
 
 def improvement_table(study: AlphaStudy) -> str:
@@ -91,7 +89,7 @@ def experiment_table(result: Experiment) -> str:
     """Per variant: the pooled indices, and their change against human-only and offline."""
     headers = ["variant", "kits"]
     for index in INDICES:
-        headers += [NAMES[index], f"{NAMES[index]} median"]
+        headers += [INDEX_SYMBOLS[index], f"{INDEX_SYMBOLS[index]} median"]
     headers += ["Λ vs human", "E vs human", "Δ vs human", "T̄ vs first plan"]
     has_offline = "offline" in result.variant_names
     if has_offline:
@@ -117,7 +115,7 @@ def experiment_table(result: Experiment) -> str:
 
 
 def cycles_table(result: Experiment) -> str:
-    headers = ["cycle", "variant", "kits", "objects", *(NAMES[i] for i in INDICES), "plans"]
+    headers = ["cycle", "variant", "kits", "objects", *(INDEX_SYMBOLS[i] for i in INDICES), "plans"]
     rows = []
     for cycle in range(result.cycles):
         for name in result.variant_names:
@@ -189,7 +187,7 @@ def experiment_report(
 
 def worker_table(study: WorkerStudy) -> str:
     """Per profile and variant: the indices, against the human alone and offline-nominal."""
-    headers = ["profile", "variant", "kits", *(NAMES[i] for i in INDICES)]
+    headers = ["profile", "variant", "kits", *(INDEX_SYMBOLS[i] for i in INDICES)]
     headers += ["Λ median", "Δ median", "Λ vs human", "Λ vs offline-nominal"]
     headers += ["Δ median vs offline-nominal"]
     rows = []
@@ -285,7 +283,7 @@ def layout_table(study: LayoutStudy) -> str:
         ("as given", "held-out", baseline),
         ("best found", "held-out", best),
     ]
-    headers = ["layout", "seeds", "kits", *(NAMES[i] for i in INDICES), "Δ median"]
+    headers = ["layout", "seeds", "kits", *(INDEX_SYMBOLS[i] for i in INDICES), "Δ median"]
     headers += ["Λ vs as given", "Δ vs as given"]
     cells = []
     for name, seeds, score in rows:

@@ -263,7 +263,7 @@ def experiment(
                 seed=worker_seed,
                 human_remaining=variant.human_remaining,
                 strains=strains,
-                durations=durations or station.worker.durations,
+                durations=station.plan_durations(durations),
             ).model_copy(
                 update={"experiment": ExperimentTag(cycle=cycle, variant=variant.name, seed=seed)}
             )

@@ -95,7 +95,7 @@ def run_with_baseline(
         return result, writer.run_id
 
     observers = () if observer is None else (observer,)
-    plans = durations or station.worker.durations
+    plans = station.plan_durations(durations)
     if mode == Mode.HUMAN:  # the run is its own baseline
         result, run_id = record(mode, observers, plans=plans)
         return RecordedRun(result, result, run_id, None)

@@ -156,7 +156,7 @@ class StationRun:
         """``durations``: by default the station's (``worker.durations``); learned ones
         start from ``learned_from`` (by default an empty model: nominal)."""
         learned = None
-        if (durations or station.worker.durations) == PlanDurations.LEARNED:
+        if station.plan_durations(durations) == PlanDurations.LEARNED:
             learned = learned_from if learned_from is not None else learned_durations_for(station)
         return cls(
             kits=tuple(station.kits_for(list(orders), strain)),

@@ -296,6 +296,10 @@ class Station(BaseModel):
                     f"{where}.robot_duration: the robot cannot pick it at slot {slot.id!r}"
                 )
 
+    def plan_durations(self, override: PlanDurations | None = None) -> PlanDurations:
+        """The durations the plans use: ``override`` if given, else the worker's."""
+        return override or self.worker.durations
+
     def with_layout(self, layout: Mapping[str, str]) -> Station:
         """The station with objects moved to other slots (``layout``: object id -> slot id;
         objects not named stay): their x and height there, durations moved with them."""

@@ -1,7 +1,7 @@
 """The run store: runs, plans, picks, their typed log and metrics in a SQL database."""
 
 from cokitting.store.config import ExperimentTag, RunConfig
-from cokitting.store.errors import StoreError
+from cokitting.store.errors import StoreError, said
 from cokitting.store.lease import (
     LEASE_SECONDS,
     RENEW_SECONDS,
@@ -34,6 +34,7 @@ from cokitting.store.runlog import (
     RobotRenumberedNote,
     RobotUnexpectedNote,
     describe,
+    what_happened,
 )
 from cokitting.store.schema import SCHEMA_VERSION
 from cokitting.store.store import (
@@ -46,7 +47,6 @@ from cokitting.store.store import (
     RunWriter,
     StoredRun,
     WorkerPicks,
-    database_error,
     default_url,
 )
 
@@ -92,7 +92,8 @@ __all__ = [
     "StoreError",
     "StoredRun",
     "WorkerPicks",
-    "database_error",
     "default_url",
     "describe",
+    "said",
+    "what_happened",
 ]

@@ -60,6 +60,9 @@ class Lease(BaseModel):
     heartbeat: float
     until: float
 
+    def held_by(self, owner: Owner) -> bool:
+        return self.owner.token == owner.token
+
     def alive(self, now: float) -> bool:
         """Held: not run out, and (on this host) its process still there."""
         if now >= self.until:
@@ -134,11 +137,11 @@ def acquire(
     the lease of another coordinator it took over (run out, or its process gone), if any."""
     with _connection(engine) as connection:
         lease = _locked_lease(connection, run_id)
-        if lease is not None and lease.owner.token != owner.token and lease.alive(now):
+        if lease is not None and not lease.held_by(owner) and lease.alive(now):
             connection.rollback()
             raise LeaseHeldError(run_id, lease, now)
         _set(connection, run_id, new_lease(owner, now, seconds))
-    return lease if lease is not None and lease.owner.token != owner.token else None
+    return lease if lease is not None and not lease.held_by(owner) else None
 
 
 def renew(
@@ -147,7 +150,7 @@ def renew(
     """Push the lease's expiry on; `LeaseLostError` when it is not ``owner``'s any more."""
     with _connection(engine) as connection:
         lease = _locked_lease(connection, run_id)
-        if lease is None or lease.owner.token != owner.token:
+        if lease is None or not lease.held_by(owner):
             connection.rollback()
             holder = "nobody" if lease is None else lease.owner.name
             raise LeaseLostError(f"run {run_id} is no longer this coordinator's: {holder} has it")
@@ -158,7 +161,7 @@ def release(engine: Engine, run_id: int, owner: Owner) -> None:
     """Give the lease up, if it is still ``owner``'s."""
     with _connection(engine) as connection:
         lease = _locked_lease(connection, run_id)
-        if lease is None or lease.owner.token != owner.token:
+        if lease is None or not lease.held_by(owner):
             connection.rollback()
             return
         _set(connection, run_id, None)

@@ -361,32 +361,33 @@ def describe(entry: LogEntry) -> str:
         case KitRecord(kit=kit):
             return f"kit {kit + 1} finished in {entry.duration:.1f} s"
         case InputRecord(event=event):
-            return _describe_input(event)
+            return f"fed: {what_happened(event)}"
     raise TypeError(f"not a run log entry: {entry!r}")
 
 
-def _describe_input(event: object) -> str:
+def what_happened(event: object) -> str:
+    """An executor input in words, as the worker's screen and the report say it."""
     match event:
         case KitStarted():
-            return "fed: the kit starts"
+            return "the kit starts"
         case HumanDone():
-            return "fed: the worker is done"
+            return "the worker is done"
         case RobotDone():
-            return "fed: the robot is done"
+            return "the robot is done"
         case RobotMoved(x=x):
-            return f"fed: the robot is at {x:g} m"
+            return f"the robot is at {x:g} m"
         case TimerFired():
-            return "fed: a timer ran out"
+            return "a timer ran out"
         case RobotStarted():
-            return "fed: the robot's controller took its pick"
+            return "the robot's controller took its pick"
         case RobotPickLost():
-            return "fed: the robot's pick did not reach the box"
+            return "the robot's pick did not reach the box"
         case RobotUnavailable():
-            return "fed: the robot is unavailable"
+            return "the robot is unavailable"
         case RobotAvailable():
-            return "fed: the robot is available again"
+            return "the robot is available again"
         case WorkerChose(object=object_id, agent=agent):
             if agent == Agent.ROBOT:
-                return f"fed: the worker gave {object_id} to the robot"
-            return f"fed: the worker took {object_id} from the robot"
+                return f"the worker gave {object_id} to the robot"
+            return f"the worker took {object_id} from the robot"
     raise TypeError(f"not an executor input: {event!r}")

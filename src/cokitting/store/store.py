@@ -217,12 +217,6 @@ class StoredRun:
         return RunMetrics.of(self.kits)
 
 
-def database_error(error: SQLAlchemyError) -> str:
-    """The database's own one-line message for ``error``, without the SQL it ran."""
-    cause = getattr(error, "orig", None) or error
-    return str(cause).splitlines()[0] if str(cause) else type(cause).__name__
-
-
 def _select(table: type[Base], present: set[str] | None = None) -> Select[Any]:
     """Every column of ``table`` the store has (all of them when ``present`` is None)."""
     columns: Table = Base.metadata.tables[table.__tablename__]
@@ -255,9 +249,7 @@ class RunStore:
                 }
         except SQLAlchemyError as exc:
             self.engine.dispose()
-            raise StoreError(
-                f"cannot open database {self._safe_url}: {database_error(exc)}"
-            ) from None
+            raise StoreError(f"cannot open database {self._safe_url}: {said(exc)}") from None
         if version is None:
             self.engine.dispose()
             raise StoreError(f"{self._safe_url} holds no run store")

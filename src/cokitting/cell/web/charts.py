@@ -64,8 +64,8 @@ class ChartDrawer:
         self._last: tuple[float, str] | None = None  # when it was drawn, and the chart
 
     async def svg(self, snapshot: Callable[[], CellSnapshot]) -> str:
-        """The chart of the cell as ``snapshot`` has it when its turn comes (or as of half a
-        second ago); `guard.Busy` when too many are waiting."""
+        """The chart of the cell as ``snapshot`` has it when its turn comes (or the one drawn
+        less than ``fresh_seconds`` ago); `guard.Busy` when too many are waiting."""
         async with self.gate.enter():
             if self._last is not None and time.monotonic() - self._last[0] < self.fresh_seconds:
                 return self._last[1]
