@@ -1,6 +1,6 @@
 """How fast `cokit` starts: `cokit --help` against a bare ``python -c "import typer"``
 (target: at most 1.5 times as long), and `cokit schedule` of the bundled example, `cokit
-cell --help` and `cokit --version` beside them.
+cell --help`, `cokit study experiment --help` and `cokit --version` beside them.
 
 Every command is a fresh interpreter, timed from spawn to exit. The commands take turns
 (one round runs each once, in a shuffled order), so that a change of the machine's load
@@ -44,11 +44,14 @@ def commands(kit: Path, against: Path | None) -> dict[str, Command]:
         "cokit --version": ([*cokit, "--version"], None),
         "cokit schedule kit8.json": ([*cokit, "schedule", str(kit)], None),
         "cokit cell --help": ([*cokit, "cell", "--help"], None),
+        "cokit study experiment --help": ([*cokit, "study", "experiment", "--help"], None),
     }
     if against is not None:
         other = os.environ | {"PYTHONPATH": str(against)}
         timed[f"cokit --help ({against})"] = ([*cokit, "--help"], other)
         timed[f"cokit schedule kit8.json ({against})"] = ([*cokit, "schedule", str(kit)], other)
+        study = [*cokit, "study", "experiment", "--help"]
+        timed[f"cokit study experiment --help ({against})"] = (study, other)
     return timed
 
 
