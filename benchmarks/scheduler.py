@@ -466,8 +466,13 @@ def steps(counts: dict[int, int], references: References) -> None:
         (
             "+ each round's bound checked in time order first, then the assignment's best "
             "plan, and the large-neighbourhood search after the first round (from 30 objects, "
-            "with a packing order; the default)",
+            "with a packing order)",
             {"packing_rounds": True},
+        ),
+        (
+            "+ a plan within 2 % of each round's bound asked for before that (from 30 objects, "
+            "with a packing order; the default)",
+            {"slack_checks": True},
         ),
         ("+ 2 CP-SAT workers (its portfolio and LNS; not the default)", {"workers": 2}),
     ]
@@ -477,6 +482,7 @@ def steps(counts: dict[int, int], references: References) -> None:
         "master_polish": False,
         "neighbourhoods": False,
         "packing_rounds": False,
+        "slack_checks": False,
     }
     print(f"\n### What each anytime step buys ({load()})\n")
     print("| kits | search | proven | off the best known: p95 | max | mean |")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import random
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from ortools.sat.python import cp_model
 
@@ -48,9 +48,11 @@ def test_decomposition_and_full_search_agree(seed: int) -> None:
 
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31), n=st.integers(4, 12), family=st.sampled_from(Family))
-def test_a_bound_check_in_time_order_first_says_what_the_free_search_says(
+def test_a_bound_check_in_time_order_or_with_slack_first_is_a_true_bound(
     seed: int, n: int, family: Family
 ) -> None:
+    """In time order first it says what the free search says; with a slack first it may
+    say more (no plan within the slack), never more than the assignment's best plan."""
     problem = build_problem(family_instance(family, random.Random(seed), n))
     layout = Layout.of(problem)
     master = Master(problem, CpSatOptions(), layout)
@@ -59,12 +61,20 @@ def test_a_bound_check_in_time_order_first_says_what_the_free_search_says(
     assert solver.solve(master.model) == cp_model.OPTIMAL
     human = frozenset(i for i in problem.objects if solver.boolean_value(master.human[i]))
     bound = round(solver.objective_value)
+    full = FullModel(problem, CpSatOptions(), layout)
+    # not when the master split identical objects other than the full model's order would
+    assume(solver.solve(full.with_assignment(human)) == cp_model.OPTIMAL)
+    best = round(solver.objective_value)
     answers = []
-    for time_order in (0.0, 0.5):
+    for time_order, slack in ((0.0, 0.0), (0.5, 0.0), (0.5, 0.02)):
         search = _Search(problem, CpSatOptions(), Deadline.after(20))
         full = FullModel(problem, CpSatOptions(), layout)
-        answers.append(search._meets(full, human, bound, search.deadline, time_order))
-        if answers[-1] == bound:  # it met the bound: with a plan of this assignment
+        answer = search._meets(
+            full, human, bound, search.deadline, time_order=time_order, slack=slack
+        )
+        answers.append(answer)
+        assert bound <= answer <= best
+        if answer == bound:  # it met the bound: with a plan of this assignment
             assert search.plan is not None and search.plan.human == human
             assert search.value <= bound
     assert answers[0] == answers[1]

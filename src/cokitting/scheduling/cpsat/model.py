@@ -52,6 +52,7 @@ class CpSatOptions:
     neighbourhoods: bool = True  # a large-neighbourhood search around the best plan, from 10
     packing_rounds: bool = True  # from 30 with a packing order: bounds checked in time order first
     strong_propagation: bool = True  # under 30 with a packing order: CP-SAT's strongest no-overlap
+    slack_checks: bool = True  # with packing_rounds: a plan within 2 % of the bound asked first
     workers: int = 1
 
 

@@ -14,8 +14,9 @@ full search.
    are proven by it) and after the rounds, the local search polishes the best plan. From
    30 objects with a packing order each round first checks the bound with a search that
    places the picks in time order (it finds a plan that meets the bound far sooner there,
-   but cannot prove there is none), then polishes the assignment's decoded plan and looks
-   for its best plan; a large-neighbourhood search follows the first round. Under 30
+   but cannot prove there is none), after asking for a plan within 2 % of the bound (found
+   far sooner still, or proven not to be there), then polishes the assignment's decoded
+   plan and looks for its best plan; a large-neighbourhood search follows the first round. Under 30
    objects with a packing order, the checks of an assignment use CP-SAT's strongest
    no-overlap propagation: it proves in a tenth of the time that an assignment cannot
    meet a bound there, but costs more than it buys on other kits and on larger ones.
@@ -75,6 +76,12 @@ MEETS_SHARE = 0.4
 PACKING_CHECK_SHARE = 0.5
 TIME_ORDER_SHARE = 0.8
 ROUND_NEIGHBOURHOOD_SHARE = 0.3
+#: With ``slack_checks``, before those: the share of the check's time in which CP-SAT is
+#: asked for a plan of the assignment within this fraction of the master's bound (far
+#: sooner found than one meeting the bound: 0.02-0.2 s instead of 0.3-3 s on five of six
+#: 40-object kits tried), or told there is none (a stronger bound on the assignment).
+SLACK = 0.02
+SLACK_SHARE = 0.6
 #: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
 #: some 40 ms at 20 objects, 300 ms at 40); the local search's share.
 HEURISTIC_SHARE = 0.25
@@ -219,7 +226,10 @@ class _Search:
                 return
             if rounds:
                 check = stop.sooner(PACKING_CHECK_SHARE * stop.left())
-                least = self._meets(full, human, bound, check, TIME_ORDER_SHARE)
+                slack = SLACK if self.options.slack_checks else 0.0
+                least = self._meets(
+                    full, human, bound, check, time_order=TIME_ORDER_SHARE, slack=slack
+                )
                 if polish and self.value > bound:  # the assignment's best plan is not known yet
                     self._polish_assignment(human)
             else:
@@ -269,22 +279,32 @@ class _Search:
         human: frozenset[int],
         bound: int,
         stop: Deadline,
+        *,
         time_order: float = 0.0,
+        slack: float = 0.0,
     ) -> float:
         """Whether an assignment can be sequenced to meet the master's bound: a feasibility
         question, which CP-SAT answers far faster than the optimisation; returns a lower
-        bound on the assignment's best plan. ``time_order``: the share of the time first
-        given to a search that places the picks in time order."""
+        bound on the assignment's best plan. ``slack``: a plan within that fraction of the
+        bound is asked for first, in `SLACK_SHARE` of the time; ``time_order``: the share
+        of the time then given to a search that places the picks in time order."""
         if not _worth_a_call(stop):
             return bound
-        searches = [(stop.sooner(time_order * stop.left()), True)] if time_order else []
-        for until, in_time_order in [*searches, (stop, False)]:
+        searches: list[tuple[Deadline, int, bool]] = []
+        if slack:
+            searches.append(
+                (stop.sooner(SLACK_SHARE * stop.left()), bound + math.ceil(slack * bound), False)
+            )
+        if time_order:
+            searches.append((stop.sooner(time_order * stop.left()), bound, True))
+        searches.append((stop, bound, False))
+        for until, target, in_time_order in searches:
             fixed = self._fixed(full, human)
-            fixed.add(full.objective <= bound)
+            fixed.add(full.objective <= target)
             _, code = self._solve_fixed(full, fixed, until, human if in_time_order else None)
-            if code == cp_model.INFEASIBLE:
-                return bound + 1
-            if code in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            if code == cp_model.INFEASIBLE:  # no plan of the assignment is worth target or less
+                return target + 1
+            if code in (cp_model.OPTIMAL, cp_model.FEASIBLE) and target == bound:
                 return bound
         return bound
 
