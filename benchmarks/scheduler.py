@@ -502,10 +502,16 @@ def steps(counts: dict[int, int], references: References) -> None:
     print(f"\n({load()} at the end)")
 
 
-def unseen_packing(n: int, count: int) -> list[Instance]:
-    """Kits of the packing family from other seeds than the ones the steps were tried on."""
-    rng = random.Random(f"unseen/{Family.PACKING}/{n}")
+def unseen_packing(n: int, count: int, seeds: str = "unseen") -> list[Instance]:
+    """Kits of the packing family from other seeds than the benchmark's own: ``unseen``
+    (the steps up to packing_rounds were not tried on them, slack_checks was made on them)
+    or ``fresh`` (no step was tried on them)."""
+    rng = random.Random(f"{seeds}/{Family.PACKING}/{n}")
     return [family_instance(Family.PACKING, rng, n) for _ in range(count)]
+
+
+def fresh_packing(n: int, count: int) -> list[Instance]:
+    return unseen_packing(n, count, "fresh")
 
 
 def one_chain(n: int, count: int) -> list[Instance]:
@@ -536,7 +542,8 @@ def unseen(count: int, references: References) -> None:
     print("|---|---|---|---|---|---|---|")
     chain_count = max(2, count * 5 // 8)
     for label, make, kit_count in (
-        ("`packing`, other seeds", unseen_packing, count),
+        ("`packing`, other seeds (slack_checks made on them)", unseen_packing, count),
+        ("`packing`, fresh seeds (no step tried on them)", fresh_packing, count),
         ("half the objects in one packing chain", one_chain, chain_count),
     ):
         for n, limit in ANYTIME:
