@@ -78,8 +78,9 @@ TIME_ORDER_SHARE = 0.8
 ROUND_NEIGHBOURHOOD_SHARE = 0.3
 #: With ``slack_checks``, before those: the share of the check's time in which CP-SAT is
 #: asked for a plan of the assignment within this fraction of the master's bound (far
-#: sooner found than one meeting the bound: 0.02-0.2 s instead of 0.3-3 s on five of six
-#: 40-object kits tried), or told there is none (a stronger bound on the assignment).
+#: sooner found than one meeting it: within 2 % of the best known in 0.02-0.2 s, as good
+#: as it in 0.15 s to over 3 s, on five of six 40-object kits tried), or told there is
+#: none (a stronger bound on the assignment).
 SLACK = 0.02
 SLACK_SHARE = 0.6
 #: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
