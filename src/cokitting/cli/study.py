@@ -31,7 +31,7 @@ from cokitting.cli.app import (
     station_of,
 )
 from cokitting.cli.worker import DurationsOption
-from cokitting.execution.indices import INDEX_SYMBOLS
+from cokitting.execution.indices import INDEX_SYMBOLS, INDICES
 from cokitting.simulation.defaults import (
     ALPHA_KIT_SIZES,
     ALPHA_KITS_PER_SIZE,
@@ -47,6 +47,7 @@ from cokitting.simulation.defaults import (
 if TYPE_CHECKING:
     from rich.table import Table
 
+    from cokitting.execution import RunMetrics
     from cokitting.simulation.alpha_study import AlphaStudy
     from cokitting.simulation.cluster import TaskRunner
     from cokitting.simulation.experiment import Experiment
@@ -61,6 +62,24 @@ StoreRunsOption = Annotated[
 study_app = command_group(
     name="study", help="The studies of chapter 5 on a station.", no_args_is_help=True
 )
+
+
+def _index_columns(table: Table) -> None:
+    """Each index's mean and its change against a baseline, two columns each."""
+    for index in INDICES:
+        table.add_column(INDEX_SYMBOLS[index], justify="right")
+        table.add_column("change", justify="right")
+
+
+def _index_cells(metrics: RunMetrics, base: RunMetrics) -> list[str]:
+    """A row's cells under `_index_columns`."""
+    from cokitting.execution import change_percent
+
+    cells = []
+    for index in INDICES:
+        value = metrics.mean(index)
+        cells += [f"{value:.4f}", f"{change_percent(value, base.mean(index)):+.1f} %"]
+    return cells
 
 
 # -- the frame every study runs in ---------------------------------------------------------
@@ -272,26 +291,19 @@ def _variants_table(result: Experiment) -> Table:
     """Each variant's indices over every kit of every cycle, and their change from human-only."""
     from rich.table import Table
 
-    from cokitting.execution import INDICES, change_percent
     from cokitting.simulation.experiment import BASELINE
 
     base = result.metrics(BASELINE)
     kits = len(base.kits)
     table = Table(title=f"{result.cycles} cycles, {kits} kits, against the human alone")
     table.add_column("variant")
-    for index in INDICES:
-        table.add_column(INDEX_SYMBOLS[index], justify="right")
-        table.add_column("change", justify="right")
+    _index_columns(table)
     table.add_column("Δ median", justify="right")
     table.add_column("T̄ vs first plan", justify="right")
     for name in result.variant_names:
         m = result.metrics(name)
-        cells = [name]
-        for index in INDICES:
-            change = change_percent(m.mean(index), base.mean(index))
-            cells += [f"{m.mean(index):.4f}", f"{change:+.1f} %"]
-        cells += [f"{m.spread('cost').median:.4f}", f"{result.overrun(name):+.1f} %"]
-        table.add_row(*cells)
+        extra = [f"{m.spread('cost').median:.4f}", f"{result.overrun(name):+.1f} %"]
+        table.add_row(name, *_index_cells(m, base), *extra)
     return table
 
 
@@ -364,29 +376,22 @@ def _worker_table(study: WorkerStudy) -> Table:
     far the learned durations were from the worker after 30 kits."""
     from rich.table import Table
 
-    from cokitting.execution import INDICES, change_percent
     from cokitting.simulation.worker_study import CONVERGING
 
     table = Table(title=f"{study.kits} kits per shift, against offline-nominal")
     table.add_column("profile")
     table.add_column("variant")
-    for index in INDICES:
-        table.add_column(INDEX_SYMBOLS[index], justify="right")
-        table.add_column("change", justify="right")
+    _index_columns(table)
     table.add_column("D^h error at kit 30", justify="right")
     for profile in study.profiles:
         base = study.metrics(profile, "offline-nominal")
         errors = study.convergence(profile)
         for name in study.variant_names:
-            m = study.metrics(profile, name)
-            cells = [profile, name]
-            for index in INDICES:
-                change = change_percent(m.mean(index), base.mean(index))
-                cells += [f"{m.mean(index):.4f}", f"{change:+.1f} %"]
             error = ""
             if name == CONVERGING and errors:
                 error = f"{100 * errors[min(30, len(errors)) - 1]:.1f} %"
-            table.add_row(*cells, error)
+            cells = _index_cells(study.metrics(profile, name), base)
+            table.add_row(profile, name, *cells, error)
     return table
 
 
@@ -468,19 +473,10 @@ def _layout_table(study: LayoutStudy) -> Table:
     """The station's layout and the best found, on the held-out seeds."""
     from rich.table import Table
 
-    from cokitting.execution import INDICES, change_percent
-
     baseline, best = study.held_out
     table = Table(title=f"held-out seeds, {len(best.metrics.kits)} kits; moved: {len(study.moved)}")
     table.add_column("layout")
-    for index in INDICES:
-        table.add_column(INDEX_SYMBOLS[index], justify="right")
-        table.add_column("change", justify="right")
+    _index_columns(table)
     for name, score in (("as given", baseline), ("best found", best)):
-        cells = [name]
-        for index in INDICES:
-            value = score.metrics.mean(index)
-            change = change_percent(value, baseline.metrics.mean(index))
-            cells += [f"{value:.4f}", f"{change:+.1f} %"]
-        table.add_row(*cells)
+        table.add_row(name, *_index_cells(score.metrics, baseline.metrics))
     return table
