@@ -175,3 +175,14 @@ def test_a_reader_sees_the_lease(tmp_path: Path) -> None:
     with RunStore(url, mode=OpenMode.READ) as reader:
         lease = reader.lease(run, NOW)
         assert lease is not None and lease.owner.name.startswith("holder on ")
+
+
+def test_the_lease_of_a_run_not_in_the_store_is_refused_as_the_store_words_it(
+    store: RunStore,
+) -> None:
+    with pytest.raises(StoreError) as missing:
+        store.acquire_lease(99, owner("first"), NOW, 10.0)
+    with pytest.raises(StoreError) as unknown:
+        store.summary(99)
+    assert str(missing.value) == str(unknown.value)
+    assert str(missing.value).startswith("no run 99 in ")

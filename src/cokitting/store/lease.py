@@ -120,8 +120,8 @@ def _locked_lease(connection: Connection, run_id: int) -> Lease | None:
     else:
         query = select(RunRow.lease).where(RunRow.id == run_id).with_for_update()
     row = connection.execute(query).first()
-    if row is None:
-        raise StoreError(f"no run {run_id} in the store")
+    if row is None:  # worded as the store words it
+        raise StoreError(f"no run {run_id} in {connection.engine.url.render_as_string()}")
     return _read(run_id, row[0])
 
 
