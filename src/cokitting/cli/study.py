@@ -206,27 +206,23 @@ def study_alpha_command(
     publish(
         out_dir,
         {page.name: alpha_report(study, frame.seconds), data.name: study.to_json()},
-        tables=lambda: _alpha_tables(study, kits, ALPHAS),
+        tables=lambda: _alpha_tables(study, kits),
         summary=f"{study.solves} schedules in {frame.seconds:.1f} s; report: {page}; data: {data}",
     )
 
 
-def _alpha_tables(study: AlphaStudy, kits: int, alphas: Sequence[float]) -> list[Table]:
+def _alpha_tables(study: AlphaStudy, kits: int) -> list[Table]:
     """The mean improvement per alpha and kit size, and one kit's plans as Table 5.1."""
     from rich.table import Table
 
+    from cokitting.report.studies import improvements
+
     table = Table(title=f"average improvement over the human alone ({kits} kits per size)")
-    table.add_column("alpha", justify="right")
-    for size in study.sizes:
-        table.add_column(f"{size}: makespan", justify="right")
-        table.add_column(f"{size}: strain", justify="right")
-    rows = {size: study.mean_improvements(size) for size in study.sizes}
-    for k, alpha in enumerate(alphas):
-        cells = [f"{alpha:g}"]
-        for size in study.sizes:
-            _, makespan, strain = rows[size][k]
-            cells += [f"{makespan:+.1f} %", f"{strain:+.1f} %"]
-        table.add_row(*cells)
+    headers, rows = improvements(study)
+    for header in headers:
+        table.add_column(header, justify="right")
+    for row in rows:
+        table.add_row(*row)
     kit = study.table_kit
     kit_table = Table(title=f"one kit ({' '.join(o.id for o in kit.objects)}), as Table 5.1")
     for column in ("alpha", "makespan [s]", "total strain"):

@@ -23,20 +23,25 @@ from cokitting.simulation.layout_study import LayoutStudy, Score
 from cokitting.simulation.worker_study import CONVERGING, WorkerStudy
 
 
-def improvement_table(study: AlphaStudy) -> str:
-    """Average makespan and strain improvements per alpha and kit size (Fig. 5.6 as numbers)."""
+def improvements(study: AlphaStudy) -> tuple[list[str], list[list[str]]]:
+    """Average makespan and strain improvements per alpha and kit size (Fig. 5.6 as
+    numbers): the headers and the rows, for this report's table and the command's."""
     headers = ["alpha"]
     for size in study.sizes:
         headers += [f"{size} objects: makespan", f"{size} objects: strain"]
     by_size = {size: study.mean_improvements(size) for size in study.sizes}
     rows = []
     for k, alpha in enumerate(study.alphas):
-        row: list[object] = [f"{alpha:g}"]
+        row = [f"{alpha:g}"]
         for size in study.sizes:
             _, makespan, strain = by_size[size][k]
             row += [f"{makespan:+.1f} %", f"{strain:+.1f} %"]
         rows.append(row)
-    return table(headers, rows)
+    return headers, rows
+
+
+def improvement_table(study: AlphaStudy) -> str:
+    return table(*improvements(study))
 
 
 def kit_table(study: AlphaStudy) -> str:
