@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from cokitting.execution import Distribution, DurationModel, ExecutedPick
@@ -127,11 +127,13 @@ def test_a_pick_ten_times_the_estimate_is_left_out_and_counted() -> None:
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), drift=st.booleans())
+@example(seed=5461, drift=True)  # 30 times a fast pick was not ten times the estimate
 def test_columns_learn_what_picks_one_by_one_learn(seed: int, drift: bool) -> None:
     rng = np.random.default_rng(seed)
     picks = worker_picks(rng, dict.fromkeys(NOMINALS, 1.1), 60, 0.3)
     outliers = rng.choice(len(picks), size=6, replace=False)
-    picks = [(o, d * (30 if k in outliers else 1), n) for k, (o, d, n) in enumerate(picks)]
+    # far beyond the cut (ten times the estimate) whatever the draw of the pick itself
+    picks = [(o, d * (100 if k in outliers else 1), n) for k, (o, d, n) in enumerate(picks)]
     hours = np.linspace(0, 2, len(picks))
     prior = Prior(drift=drift)
     one_by_one = AgentDurations(prior)
