@@ -24,8 +24,7 @@ from dataclasses import dataclass
 from sqlalchemy.exc import OperationalError
 
 from cokitting.cell.defaults import DEFAULT_STORE_PATIENCE
-from cokitting.store import LogEntry, RunStatus, RunWriter
-from cokitting.store.errors import said
+from cokitting.store import LogEntry, RunStatus, RunWriter, said
 
 log = logging.getLogger(__name__)
 

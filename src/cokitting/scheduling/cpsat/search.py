@@ -286,12 +286,14 @@ class _Search:
     ) -> float:
         """Whether an assignment can be sequenced to meet the master's bound: a feasibility
         question, which CP-SAT answers far faster than the optimisation; returns a lower
-        bound on the assignment's best plan. ``slack``: a plan within that fraction of the
-        bound is asked for first, in `SLACK_SHARE` of the time; ``time_order``: the share
-        of the time then given to a search that places the picks in time order."""
+        bound on the assignment's best plan. Up to three searches, one after the other,
+        each until its share of the check's time (counted from the start) has passed:
+        with ``slack``, one for a plan within that fraction of the bound, until
+        `SLACK_SHARE`; with ``time_order``, one placing the picks in time order, until that
+        share; CP-SAT's own search for a plan meeting the bound, until ``stop``."""
         if not _worth_a_call(stop):
             return bound
-        searches: list[tuple[Deadline, int, bool]] = []
+        searches: list[tuple[Deadline, int, bool]] = []  # until when, the target, in order
         if slack:
             searches.append(
                 (stop.sooner(SLACK_SHARE * stop.left()), bound + math.ceil(slack * bound), False)
