@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pytest
 
+from cokitting.cell.driver import RobotDriver
 from cokitting.cell.link import (
     FakeRobotLink,
     LinkDown,
@@ -91,3 +94,16 @@ def test_a_restarted_controller_forgets_the_pick_it_took_not_one_it_never_got() 
     assert link.sent == [(job, "9"), (second, "3"), (second, "3")]
     link.forget()
     assert link.pending is None
+
+
+@pytest.mark.parametrize("make", [FakeRobotLink, lambda: RobotDriver("127.0.0.1", 1)])
+def test_both_links_refuse_a_pick_in_the_same_words(make: Callable[[], RobotLink]) -> None:
+    link = make()  # the driver is never started: its picks wait for a link
+    job = link.pick("9")
+    with pytest.raises(RobotBusyError, match=rf"^object 3: job {job} \(9\) has not finished$"):
+        link.pick("3")
+    with pytest.raises(RobotBusyError, match=rf"^job {job} \(9\) is already pending$"):
+        link.adopt(7, "4")
+    link.forget()
+    with pytest.raises(ValueError, match="object id 'a b' cannot be sent to the robot"):
+        link.pick("a b")

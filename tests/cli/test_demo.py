@@ -22,8 +22,9 @@ def test_demo_prints_each_kit_and_the_summary_and_writes_the_report(tmp_path: Pa
     )
     assert result.exit_code == 0, result.stderr
     assert "kit 1/2" in result.stderr and "kit 2/2" in result.stderr
-    assert "against the human alone" in result.stderr
-    assert result.stdout == ""  # the demo shows its progress and summary on stderr
+    assert "against the human alone" in result.stdout  # the summary is the result
+    assert "kit 1/2" not in result.stdout  # progress stays on stderr
+    assert "report: " in result.stdout
     assert (tmp_path / "demo" / "run-2.html").stat().st_size > 1000
 
 

@@ -34,12 +34,13 @@ from cokitting.cell.link import (
     LinkStats,
     LinkUp,
     RobotAccepted,
-    RobotBusyError,
     RobotDeclined,
     RobotFinished,
     RobotForgot,
     RobotHolding,
     RobotRefused,
+    check_adopt,
+    check_pick,
 )
 from cokitting.cell.protocol import (
     MAX_INT,
@@ -59,7 +60,6 @@ from cokitting.cell.protocol import (
     Status,
     Welcome,
     parse_controller,
-    valid_object_id,
 )
 
 log = logging.getLogger(__name__)
@@ -168,19 +168,18 @@ class RobotDriver:
         """The controller waits above the box until `place` (a version 2 session)."""
         return self._ready and self.version >= 2
 
+    @property
+    def _busy_with(self) -> tuple[int, str] | None:
+        """The pending pick as (job, object), for the refusals of `pick` and `adopt`."""
+        return None if self._pending is None else (self._pending.job, self._pending.object)
+
     def pick(self, object_id: str, *, place: bool = True) -> int:
         """Ask the robot to pick ``object_id``; the job number is returned at once.
 
         The pick is sent now if the link is up, otherwise as soon as it is; ``place``: the
         box is ready for the object (else the robot holds above it until `place`).
         """
-        if self._pending is not None:
-            raise RobotBusyError(
-                f"object {object_id}: job {self._pending.job} ({self._pending.object}) "
-                "has not finished"
-            )
-        if not valid_object_id(object_id):
-            raise ValueError(f"object id {object_id!r} cannot be sent to the robot")
+        check_pick(object_id, self._busy_with)
         self._last_job += 1
         self._pending = PendingPick(self._last_job, object_id, place=place)
         if self._ready:
@@ -200,8 +199,7 @@ class RobotDriver:
     ) -> None:
         """Take over a pick asked for before a restart, so that its end is reported;
         ``accepted``: the controller had taken it."""
-        if self._pending is not None:
-            raise RobotBusyError(f"job {self._pending.job} is already pending")
+        check_adopt(self._busy_with)
         self._pending = PendingPick(
             job, object_id, sent=True, accepted=accepted, place=place, checked=False
         )

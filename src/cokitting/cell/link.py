@@ -113,6 +113,23 @@ class RobotBusyError(RuntimeError):
     """A pick was asked for while the previous one has not finished."""
 
 
+def check_pick(object_id: str, pending: tuple[int, str] | None) -> None:
+    """Refuse a pick the way every `RobotLink` does: `RobotBusyError` while ``pending``
+    (job, object) has not finished, `ValueError` for an id the protocol cannot carry."""
+    if pending is not None:
+        job, busy = pending
+        raise RobotBusyError(f"object {object_id}: job {job} ({busy}) has not finished")
+    if not valid_object_id(object_id):
+        raise ValueError(f"object id {object_id!r} cannot be sent to the robot")
+
+
+def check_adopt(pending: tuple[int, str] | None) -> None:
+    """Refuse to adopt a pick while another (job, object) is pending."""
+    if pending is not None:
+        job, busy = pending
+        raise RobotBusyError(f"job {job} ({busy}) is already pending")
+
+
 @dataclass(frozen=True)
 class RefusedLine:
     line: str
@@ -258,10 +275,7 @@ class FakeRobotLink:
         return self._up and self.version >= 2
 
     def pick(self, object_id: str, *, place: bool = True) -> int:
-        if self._pending is not None:
-            raise RobotBusyError(f"object {object_id}: job {self._pending.job} has not finished")
-        if not valid_object_id(object_id):
-            raise ValueError(f"object id {object_id!r} cannot be sent to the robot")
+        check_pick(object_id, self.pending)
         self._last_job += 1
         self._pending = _Pick(self._last_job, object_id, sent=False, place=place)
         if self._up:
@@ -277,8 +291,7 @@ class FakeRobotLink:
     def adopt(
         self, job: int, object_id: str, *, accepted: bool = False, place: bool = True
     ) -> None:
-        if self._pending is not None:
-            raise RobotBusyError(f"job {self._pending.job} is already pending")
+        check_adopt(self.pending)
         self._pending = _Pick(job, object_id, sent=True, place=place, accepted=accepted)
         self._last_job = max(self._last_job, job)
         self.adopted.append((job, object_id))

@@ -25,8 +25,9 @@ def demo_command(
 ) -> None:
     """Simulate an online run of the bundled station against the human alone, and report it.
 
-    Each kit is shown as it ends, then the summary; the report is written to the folder."""
-    from cokitting.cli.console import KitLog, err, summary_table
+    Each kit is shown as it ends (on stderr), then the summary (on stdout); the report is
+    written to the folder."""
+    from cokitting.cli.console import KitLog, err, out, summary_table
     from cokitting.execution import Mode
     from cokitting.report import write_run_report
     from cokitting.simulation import run_with_baseline
@@ -49,7 +50,7 @@ def demo_command(
             observer=KitLog(err, kits),
         )
         assert recorded.run_id is not None
-        err.print(
+        out.print(
             summary_table(
                 f"run {recorded.run_id} against the human alone (run {recorded.baseline_id})",
                 recorded.result.metrics,
@@ -57,4 +58,4 @@ def demo_command(
             )
         )
         path = write_run_report(store, recorded.run_id, out_dir / f"run-{recorded.run_id}.html")
-    err.print(f"report: {path}  (runs stored in {store.url})", highlight=False, soft_wrap=True)
+    out.print(f"report: {path}  (runs stored in {store.url})")
