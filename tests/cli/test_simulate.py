@@ -517,3 +517,18 @@ def test_study_layout_refuses_a_station_without_slots(tmp_path: Path) -> None:
     result = cokit("study", "layout", str(path), "--cluster", "none", "--out-dir", str(tmp_path))
     assert result.exit_code == 2
     assert "rack.slots: the rack lists no slots" in result.stderr
+
+
+@pytest.mark.slow
+def test_a_password_in_the_store_url_is_never_shown(postgres_url: str) -> None:
+    url = postgres_url.replace("postgres@", "postgres:s3cret@", 1)  # the server trusts anyone
+    made = cokit("simulate", "--kits", "1", "--seed", "1", "--db", url)
+    listed = cokit("runs", "--db", url)
+    missing = cokit("report", "99", "--db", url)
+    for result in (made, listed, missing):
+        assert "s3cret" not in result.stdout + result.stderr
+    assert made.exit_code == 0 and "postgres:***@" in made.stdout
+    assert listed.exit_code == 0 and "postgres:***@" in listed.stdout
+    assert missing.exit_code != 0 and "no run 99 in postgresql+psycopg://postgres:***@" in (
+        missing.stderr
+    )

@@ -282,7 +282,7 @@ def opened_store(url: str | None, *, write: bool = False) -> Iterator[RunStore]:
         fail(str(exc))
     except SQLAlchemyError as exc:
         fail(
-            f"{store.url}: the run store cannot be used (read-only, or not shaped as a run "
+            f"{store.shown_url}: the run store cannot be used (read-only, or not shaped as a run "
             f"store): {said(exc)}"
         )
     finally:

@@ -47,19 +47,21 @@ def study_stops(url: str | None = None, *, unwritten: Path | None = None) -> Ite
     from cokitting.cli.console import err
     from cokitting.signals import exit_status
     from cokitting.simulation.cluster import WorkerLostError
+    from cokitting.store.errors import shown
 
+    place = None if url is None else shown(url)
     try:
         yield
     except KeyboardInterrupt as exc:
         if unwritten is not None:
             kept = f": nothing written to {unwritten}"
         else:
-            kept = "" if url is None else f"; {url} keeps every run as far as it went"
+            kept = "" if place is None else f"; {place} keeps every run as far as it went"
         err.print(f"interrupted{kept}")
         raise typer.Exit(exit_status(exc)) from None
     except WorkerLostError as exc:
         if unwritten is not None:
             kept = f": nothing written to {unwritten}"
         else:
-            kept = "" if url is None else f"; the runs it was making are marked failed in {url}"
+            kept = "" if place is None else f"; the runs it was making are marked failed in {place}"
         fail(f"a worker died (killed, or out of memory): {exc}{kept}", status=1)

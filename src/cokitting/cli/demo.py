@@ -58,4 +58,4 @@ def demo_command(
             )
         )
         path = write_run_report(store, recorded.run_id, out_dir / f"run-{recorded.run_id}.html")
-    out.print(f"report: {path}  (runs stored in {store.url})")
+    out.print(f"report: {path}  (runs stored in {store.shown_url})")

@@ -102,7 +102,7 @@ def simulate_command(
         baseline_note = (
             "" if recorded.baseline_id is None else f" (baseline run {recorded.baseline_id})"
         )
-        out.print(f"run {recorded.run_id}{baseline_note} in {store.url}")
+        out.print(f"run {recorded.run_id}{baseline_note} in {store.shown_url}")
     if report is not None:
         out.print(f"report: {report}")
 
@@ -123,7 +123,7 @@ def runs_command(
         for r in runs:
             print(r.to_json())
         return
-    table = Table(title=f"{len(runs)} runs in {store.url}")
+    table = Table(title=f"{len(runs)} runs in {store.shown_url}")
     for column in ("run", "created", "kind", "mode", "label", "seed", "status", "kits"):
         table.add_column(column, justify="right" if column in ("run", "seed", "kits") else "left")
     for column in ("Λ", "E", "Δ", "base"):

@@ -174,7 +174,9 @@ def show_command(
         print(json.dumps(summary))
         return
     if model.empty:
-        err.print(f"no recorded picks of worker {who} at station {station.name} in {store.url}")
+        err.print(
+            f"no recorded picks of worker {who} at station {station.name} in {store.shown_url}"
+        )
     table = Table(title=f"worker {who} at station {station.name}: durations [s]")
     for column in ("object", "picks", "left out", "D^h", "learned", "cv", "±"):
         table.add_column(column, justify="left" if column == "object" else "right")

@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from sqlalchemy import Connection, Engine, select, update
 from sqlalchemy.exc import SQLAlchemyError
 
-from cokitting.store.errors import StoreError, said
+from cokitting.store.errors import StoreError, no_run, said
 from cokitting.store.schema import RunRow
 
 #: How long a lease lasts without a heartbeat [s].
@@ -120,8 +120,8 @@ def _locked_lease(connection: Connection, run_id: int) -> Lease | None:
     else:
         query = select(RunRow.lease).where(RunRow.id == run_id).with_for_update()
     row = connection.execute(query).first()
-    if row is None:  # worded as the store words it
-        raise StoreError(f"no run {run_id} in {connection.engine.url.render_as_string()}")
+    if row is None:
+        raise no_run(run_id, connection.engine.url)
     return _read(run_id, row[0])
 
 

@@ -61,7 +61,7 @@ from cokitting.store.codec import (
     source_of,
 )
 from cokitting.store.config import RunConfig
-from cokitting.store.errors import StoreError, said
+from cokitting.store.errors import StoreError, no_run, said, shown
 from cokitting.store.lease import (
     LEASE_SECONDS,
     Lease,
@@ -249,10 +249,10 @@ class RunStore:
                 }
         except SQLAlchemyError as exc:
             self.engine.dispose()
-            raise StoreError(f"cannot open database {self._safe_url}: {said(exc)}") from None
+            raise StoreError(f"cannot open database {self.shown_url}: {said(exc)}") from None
         if version is None:
             self.engine.dispose()
-            raise StoreError(f"{self._safe_url} holds no run store")
+            raise StoreError(f"{self.shown_url} holds no run store")
         check_known(version)
         self.version = version
 
@@ -262,13 +262,14 @@ class RunStore:
             return
         if not Path(database).is_file():
             raise StoreError(
-                f"no run store at {self._safe_url}: only the commands that record a run "
+                f"no run store at {self.shown_url}: only the commands that record a run "
                 "create one (cokit simulate, cokit cell, cokit study experiment)"
             )
 
     @property
-    def _safe_url(self) -> str:
-        return self.engine.url.render_as_string(hide_password=True)
+    def shown_url(self) -> str:
+        """The store's URL as screens show it: without its password (``url`` has it)."""
+        return shown(self.engine.url)
 
     def close(self) -> None:
         self.engine.dispose()
@@ -283,7 +284,7 @@ class RunStore:
 
     def _writable(self) -> None:
         if self.mode != OpenMode.WRITE:
-            raise StoreError(f"{self._safe_url} is open to read, not to write")
+            raise StoreError(f"{self.shown_url} is open to read, not to write")
 
     # ---- writing -----------------------------------------------------------------------
 
@@ -528,13 +529,13 @@ class RunStore:
     def _run_row(self, session: Session, run_id: int) -> RunRow:
         row = session.get(RunRow, run_id)
         if row is None:
-            raise StoreError(f"no run {run_id} in {self._safe_url}")
+            raise no_run(run_id, self.engine.url)
         return row
 
     def _run_mapping(self, session: Session, run_id: int) -> RowMapping:
         row = session.execute(self._read(RunRow).where(RunRow.id == run_id)).mappings().first()
         if row is None:
-            raise StoreError(f"no run {run_id} in {self._safe_url}")
+            raise no_run(run_id, self.engine.url)
         return row
 
     def _summary(self, session: Session, row: RowMapping) -> RunSummary:
