@@ -143,8 +143,9 @@ def test_unknown_runs_and_bad_urls_are_reported(tmp_path: Path) -> None:
         pytest.raises(StoreError, match="no run 42"),
     ):
         store.load(42)
-    with pytest.raises(StoreError, match="cannot use database URL"):
-        RunStore("nosuchdb://x")
+    with pytest.raises(StoreError, match="cannot use database URL") as unusable:
+        RunStore("nosuchdb://me:s3cret@x")
+    assert "s3cret" not in str(unusable.value)
     with pytest.raises(StoreError, match="cannot open database"):
         RunStore(f"sqlite:///{tmp_path / 'missing' / 'dir' / 'runs.db'}")
 

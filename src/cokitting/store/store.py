@@ -233,7 +233,7 @@ class RunStore:
         try:
             self.engine: Engine = create_engine(self.url)
         except (ArgumentError, NoSuchModuleError, ImportError) as exc:
-            raise StoreError(f"cannot use database URL {self.url!r}: {exc}") from None
+            raise StoreError(f"cannot use database URL {shown(self.url)!r}: {exc}") from None
         if self.engine.dialect.name == "sqlite":
             self._check_sqlite_file()
             event.listen(self.engine, "connect", _sqlite_pragmas)
