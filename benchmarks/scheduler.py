@@ -471,8 +471,13 @@ def steps(counts: dict[int, int], references: References) -> None:
         ),
         (
             "+ a plan within 2 % of each round's bound asked for before that (from 30 objects, "
-            "with a packing order; the default)",
+            "with a packing order)",
             {"slack_checks": True},
+        ),
+        (
+            "+ each assignment also planned in time order, the best of up to 100 plans (with "
+            "a packing order; in the heuristic from 30 objects; the default)",
+            {"time_order_plans": True},
         ),
         ("+ 2 CP-SAT workers (its portfolio and LNS; not the default)", {"workers": 2}),
     ]
@@ -483,6 +488,7 @@ def steps(counts: dict[int, int], references: References) -> None:
         "neighbourhoods": False,
         "packing_rounds": False,
         "slack_checks": False,
+        "time_order_plans": False,
     }
     print(f"\n### What each anytime step buys ({load()})\n")
     print("| kits | search | proven | off the best known: p95 | max | mean |")
@@ -504,8 +510,9 @@ def steps(counts: dict[int, int], references: References) -> None:
 
 def unseen_packing(n: int, count: int, seeds: str = "unseen") -> list[Instance]:
     """Kits of the packing family from other seeds than the benchmark's own: ``unseen``
-    (the steps up to packing_rounds were not tried on them, slack_checks was made on them)
-    or ``fresh`` (no step was tried on them)."""
+    (the steps up to packing_rounds were not tried on them, slack_checks and the plans in
+    time order were made on them), ``fresh`` (the plans in time order were made on them)
+    or ``late`` (no step was tried on them)."""
     rng = random.Random(f"{seeds}/{Family.PACKING}/{n}")
     return [family_instance(Family.PACKING, rng, n) for _ in range(count)]
 
@@ -514,10 +521,15 @@ def fresh_packing(n: int, count: int) -> list[Instance]:
     return unseen_packing(n, count, "fresh")
 
 
-def one_chain(n: int, count: int) -> list[Instance]:
+def late_packing(n: int, count: int) -> list[Instance]:
+    return unseen_packing(n, count, "late")
+
+
+def one_chain(n: int, count: int, seeds: str = "chain") -> list[Instance]:
     """Kits the generator does not make: the thesis's kits with half their objects, drawn
-    at random, in one packing chain (the generator's packing orders are short)."""
-    rng = random.Random(f"chain/{n}")
+    at random, in one packing chain (the generator's packing orders are short); seeds
+    ``chain`` (the plans in time order were made on them) or ``latechain`` (not tried)."""
+    rng = random.Random(f"{seeds}/{n}")
     kits = []
     for _ in range(count):
         data = random_instance(rng, n, first=rng.random() < 0.5).model_dump(
@@ -532,6 +544,10 @@ def one_chain(n: int, count: int) -> list[Instance]:
     return kits
 
 
+def late_chain(n: int, count: int) -> list[Instance]:
+    return one_chain(n, count, "latechain")
+
+
 def unseen(count: int, references: References) -> None:
     """The anytime quality on kits its steps were not tried on while they were made."""
     print(f"\n### Quality at the time limit on kits the steps were not tried on ({load()})\n")
@@ -542,10 +558,15 @@ def unseen(count: int, references: References) -> None:
     print("|---|---|---|---|---|---|---|")
     chain_count = max(2, count * 5 // 8)
     for label, make, kit_count in (
-        ("`packing`, other seeds (slack_checks made on them)", unseen_packing, count),
-        ("`packing`, fresh seeds (no step tried on them)", fresh_packing, count),
-        ("half the objects in one packing chain", one_chain, chain_count),
-    ):
+        ("`packing`, other seeds (slack_checks, plans in time order made on them)",
+         unseen_packing, count),
+        ("`packing`, fresh seeds (plans in time order made on them)", fresh_packing, count),
+        ("`packing`, late seeds (no step tried on them)", late_packing, count),
+        ("half the objects in one packing chain (plans in time order made on them)",
+         one_chain, chain_count),
+        ("half the objects in one packing chain, late seeds (no step tried on them)",
+         late_chain, chain_count),
+    ):  # fmt: skip
         for n, limit in ANYTIME:
             offs, runs = quality(make(n, kit_count), limit, references)
             target = 0.01 if n <= 20 else 0.02

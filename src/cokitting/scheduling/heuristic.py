@@ -9,7 +9,8 @@ good plans. This heuristic supplies one in a few milliseconds:
   would cross. With a packing order it tries two ways: both agents placed in time order
   together (a robot pick that must come before a human pick is made when the human needs
   it, after the robot's other work that could end by then), and the human's picks first
-  with the robot picks they need;
+  with the robot picks they need; and it also makes the plan of the assignment in time
+  order (`cokitting.scheduling.generation`), often far better there;
 * the search tries every "separating line" (the robot takes what lies right of a rack
   position), with the human going left to right or right to left, then improves the best
   by moving single objects between the agents.
@@ -17,7 +18,6 @@ good plans. This heuristic supplies one in a few milliseconds:
 
 from __future__ import annotations
 
-import bisect
 import heapq
 import math
 import time
@@ -25,8 +25,16 @@ from dataclasses import dataclass
 
 from cokitting.model import Status
 from cokitting.scheduling.baseline import human_only_solution
+from cokitting.scheduling.generation import GREEDY, generated, work_after, worth_making
+from cokitting.scheduling.placement import Placement
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, plan_objective
+
+#: From this many objects, with a packing order, the decoder also plans each assignment
+#: in time order: on smaller kits the exact search proves most in time, and the plans'
+#: cost only delays it (20-object kits of other seeds: 15 of 16 within 1 % at 0.5 s
+#: instead of 16).
+TIME_ORDER_FROM = 30
 
 
 @dataclass(frozen=True)
@@ -127,75 +135,6 @@ class _RobotQueue:
         return True
 
 
-class _Busy:
-    """One agent's picks placed so far, in time order (they never overlap)."""
-
-    def __init__(self) -> None:
-        self.begins: list[float] = []
-        self.ends: list[float] = []
-        self.xs: list[float] = []
-
-    def add(self, begin: float, end: float, x: float) -> None:
-        self.begins.append(begin)
-        self.ends.append(end)
-        self.xs.append(x)
-
-    def earliest_gap(self, earliest: float, length: float, x: float, robot_side: bool) -> float:
-        """The earliest start >= ``earliest`` of a pick at ``x`` that overlaps none of these
-        picks it would cross (they are the human's when ``robot_side``, else the robot's)."""
-        start = earliest
-        k = bisect.bisect_right(self.ends, start)
-        while k < len(self.ends) and self.begins[k] < start + length:
-            crosses = self.xs[k] >= x if robot_side else self.xs[k] <= x
-            if crosses:
-                start = self.ends[k]
-            k += 1
-        return start
-
-
-class Placement:
-    """Picks placed one by one, each agent's in its order, each as early as the releases,
-    the packing order and the other agent's picks it would cross allow."""
-
-    def __init__(self, problem: Problem) -> None:
-        self.problem = problem
-        self.starts: dict[int, float] = {}
-        self.ends: dict[int, float] = {}
-        self.human_busy = _Busy()
-        self.robot_busy = _Busy()
-        self.human_end = 0.0
-        self.robot_end = 0.0
-
-    def _ready(self, i: int, agent_free: float, release: float) -> float:
-        ready = max(agent_free, release)
-        for a in self.problem.predecessors[i]:
-            ready = max(ready, self.ends[a])
-        return ready
-
-    def human(self, j: int) -> None:
-        p = self.problem
-        start = self._ready(j, self.human_end, p.human_release[j])
-        start = self.robot_busy.earliest_gap(start, p.human_duration[j], p.x[j], robot_side=False)
-        self._put(j, start, p.human_duration[j], self.human_busy)
-        self.human_end = self.ends[j]
-
-    def robot_end_of(self, i: int) -> float:
-        """When the robot would end the pick of ``i`` if it made it next."""
-        p = self.problem
-        start = self._ready(i, self.robot_end, p.robot_release[i])
-        start = self.human_busy.earliest_gap(start, p.robot_duration[i], p.x[i], robot_side=True)
-        return start + p.robot_duration[i]
-
-    def robot(self, i: int) -> None:
-        length = self.problem.robot_duration[i]
-        self._put(i, self.robot_end_of(i) - length, length, self.robot_busy)
-        self.robot_end = self.ends[i]
-
-    def _put(self, i: int, start: float, length: float, busy: _Busy) -> None:
-        self.starts[i], self.ends[i] = start, start + length
-        busy.add(start, start + length, self.problem.x[i])
-
-
 def _robot_ancestors(
     problem: Problem, j: int, robot: frozenset[int], placed: dict[int, float]
 ) -> list[int]:
@@ -214,10 +153,14 @@ def _robot_ancestors(
 class _Decoder:
     """The best of the decoder's plans over the human's candidate orders (outside `I^h`
     first, then left to right or right to left, as far as the packing order allows) and,
-    with a packing order, both ways of placing the robot."""
+    with a packing order, both ways of placing the robot and the plan made in time order."""
 
-    def __init__(self, problem: Problem) -> None:
+    def __init__(self, problem: Problem, in_time_order: bool = True) -> None:
         self.problem = problem
+        self.in_time_order = (
+            in_time_order and worth_making(problem) and problem.n >= TIME_ORDER_FROM
+        )
+        self.after = work_after(problem) if self.in_time_order else ()
         self.orders = [
             problem.topological(lambda j: (j in problem.I_h, problem.x[j])),
             problem.topological(lambda j: (j in problem.I_h, -problem.x[j])),
@@ -231,8 +174,16 @@ class _Decoder:
             for o in self.orders
             for together in ways
         ]
+        if self.in_time_order:
+            plans.append(self._in_time_order(human, stop))
         feasible = [p for p in plans if p is not None]
         return min(feasible, key=lambda p: p.objective, default=None)
+
+    def _in_time_order(self, human: frozenset[int], stop: float) -> _Plan | None:
+        plan = generated(self.problem, human, GREEDY[0], after=self.after, stop=stop)
+        if plan is None:
+            return None
+        return _Plan(plan_objective(self.problem, plan), plan.human, plan.starts)
 
 
 def decoded(problem: Problem, human: frozenset[int], stop: float = math.inf) -> Solution:
@@ -245,12 +196,18 @@ def decoded(problem: Problem, human: frozenset[int], stop: float = math.inf) -> 
 
 
 def heuristic_solution(
-    problem: Problem, budget_seconds: float = 0.05, baseline: Solution | None = None
+    problem: Problem,
+    budget_seconds: float = 0.05,
+    baseline: Solution | None = None,
+    *,
+    in_time_order: bool = True,
 ) -> Solution:
     """A good feasible plan, found within about ``budget_seconds`` (the human-only plan,
-    ``baseline`` if given, at least, whatever the budget)."""
+    ``baseline`` if given, at least, whatever the budget); ``in_time_order``: with a
+    packing order, from `TIME_ORDER_FROM` objects, assignments are planned in time order
+    too."""
     deadline = time.perf_counter() + budget_seconds
-    decoder = _Decoder(problem)
+    decoder = _Decoder(problem, in_time_order)
     baseline = human_only_solution(problem) if baseline is None else baseline
     best = _Plan(plan_objective(problem, baseline), baseline.human, baseline.starts)
     must_human = frozenset(i for i in problem.objects if not problem.may_take(i, False))

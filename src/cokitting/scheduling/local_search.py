@@ -20,7 +20,7 @@ from functools import cached_property
 
 from cokitting.model import Status
 from cokitting.scheduling.deadline import Deadline
-from cokitting.scheduling.heuristic import Placement
+from cokitting.scheduling.placement import Placement
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution
 

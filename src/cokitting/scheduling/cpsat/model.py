@@ -53,6 +53,7 @@ class CpSatOptions:
     packing_rounds: bool = True  # from 30 with a packing order: bounds checked in time order first
     strong_propagation: bool = True  # under 30 with a packing order: CP-SAT's strongest no-overlap
     slack_checks: bool = True  # with packing_rounds: a plan within 2 % of the bound asked first
+    time_order_plans: bool = True  # with a packing order: assignments also planned in time order
     workers: int = 1
 
 

@@ -10,16 +10,19 @@ full search.
    assignment and a lower bound; can the full model with that assignment fixed meet the
    bound? If so the plan is proven optimal at once. If not, the best plan of that
    near-best assignment is looked for (capped), the assignment is cut off and the master
-   asked again, its last bound as a floor, a few rounds. After the first round (most kits
-   are proven by it) and after the rounds, the local search polishes the best plan. From
-   30 objects with a packing order each round first checks the bound with a search that
-   places the picks in time order (it finds a plan that meets the bound far sooner there,
-   but cannot prove there is none), after asking for a plan within 2 % of the bound (found
-   far sooner still, or proven not to be there), then polishes the assignment's decoded
-   plan and looks for its best plan; a large-neighbourhood search follows the first round. Under 30
-   objects with a packing order, the checks of an assignment use CP-SAT's strongest
-   no-overlap propagation: it proves in a tenth of the time that an assignment cannot
-   meet a bound there, but costs more than it buys on other kits and on larger ones.
+   asked again, its last bound as a floor, a few rounds. With a packing order each
+   assignment is first planned in time order (`cokitting.scheduling.generation`, the best
+   of up to a hundred plans), far closer to its best plan there than the decoder comes.
+   After the first round (most kits are proven by it) and after the rounds, the local
+   search polishes the best plan. From 30 objects with a packing order each round first
+   checks the bound with a search that places the picks in time order (it finds a plan
+   that meets the bound far sooner there, but cannot prove there is none), after asking
+   for a plan within 2 % of the bound (found far sooner still, or proven not to be there),
+   then polishes the assignment's decoded plan and looks for its best plan; a
+   large-neighbourhood search follows the first round. Under 30 objects with a packing
+   order, the checks of an assignment use CP-SAT's strongest no-overlap propagation: it
+   proves in a tenth of the time that an assignment cannot meet a bound there, but costs
+   more than it buys on other kits and on larger ones.
 4. A large-neighbourhood search around the best plan: a few objects freed, the others
    kept with their agent and order, CP-SAT places the freed ones (from 10 objects).
 5. The full model, started from the best plan so far and told the lower bound proven so
@@ -48,6 +51,7 @@ from cokitting.scheduling.cpsat.model import (
     canonical_picks,
 )
 from cokitting.scheduling.deadline import Deadline, OutOfTime
+from cokitting.scheduling.generation import sampled, worth_making
 from cokitting.scheduling.heuristic import decoded, heuristic_solution
 from cokitting.scheduling.local_search import improved
 from cokitting.scheduling.problem import Problem
@@ -83,6 +87,9 @@ ROUND_NEIGHBOURHOOD_SHARE = 0.3
 #: none (a stronger bound on the assignment).
 SLACK = 0.02
 SLACK_SHARE = 0.6
+#: With a packing order, the most time (seconds) the plans of one master assignment made
+#: in time order may take (a hundred take about 0.1 s at 40 objects).
+SAMPLING_MOST = 0.15
 #: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
 #: some 40 ms at 20 objects, 300 ms at 40); the local search's share.
 HEURISTIC_SHARE = 0.25
@@ -322,9 +329,19 @@ class _Search:
 
     def _decoded(self, human: frozenset[int]) -> Solution:
         """The decoder's plan of an assignment, made once, by the deadline (on a very large
-        kit it may not be done by then: the human-only plan stands in)."""
+        kit it may not be done by then: the human-only plan stands in); with a packing
+        order, the best of it and of plans made in time order (`SAMPLING_MOST`), offered
+        as the best plan."""
         if human not in self.decodings:
-            self.decodings[human] = decoded(self.problem, human, self.deadline.end)
+            plan = decoded(self.problem, human, self.deadline.end)
+            if self.options.time_order_plans and worth_making(self.problem):
+                made = sampled(self.problem, human, self.deadline.sooner(SAMPLING_MOST).end)
+                if made is not None and plan_value(self.problem, made) < plan_value(
+                    self.problem, plan
+                ):
+                    plan = made
+                self.offer(plan)  # a plan of a near-best assignment, often better than any
+            self.decodings[human] = plan
         return self.decodings[human]
 
     def _solve_fixed(
@@ -471,7 +488,9 @@ def solve_cpsat(
     search.offer(baseline)
     search.offer(repaired(problem, hint) if hint is not None else None)
     budget = min(HEURISTIC_MOST, HEURISTIC_SHARE * deadline.left())
-    heuristic = heuristic_solution(problem, budget, baseline)
+    heuristic = heuristic_solution(
+        problem, budget, baseline, in_time_order=options.time_order_plans
+    )
     if options.heuristic_hint:
         search.offer(heuristic)
     decompose = options.decomposition and options.work_bounds and problem.n >= DECOMPOSITION_FROM

@@ -1,0 +1,172 @@
+"""Plans of an assignment made in time order: for kits with a packing order.
+
+The decoder (`cokitting.scheduling.heuristic`) takes the human's picks in an order fixed
+beforehand, along the rack; a packing order serves it badly: the human reaches a pick
+that must wait for one of the robot's, idles, and the picks after it slip. On good
+assignments of 42 kits with a packing order its plans were 10-30 % worse than the best
+plan of the same assignment.
+
+Here picks are placed one at a time, in time order (a schedule-generation scheme, as in
+project scheduling): each step finds the pick that could start soonest, takes as
+candidates the picks that could start within `ELIGIBLE` of it (of both agents, or of that
+pick's agent only), and places the one with the most work still to follow it by the
+packing order, its own pick included. A `Rule` says which candidates, and a random draw
+weighs them by that work and by where they lie on the rack: the human working right of the
+robot, or left of it, is what the crossing rule makes matter. The best of a hundred draws
+was within 2 % of the best plan of the assignment on 34 of those 42 kits (1.1 % off on
+average), in about 0.1 s at 40 objects.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from dataclasses import dataclass
+
+from cokitting.model import Status
+from cokitting.scheduling.placement import Placement
+from cokitting.scheduling.problem import Problem
+from cokitting.scheduling.solution import Solution, plan_objective
+
+#: Candidates could start at most this many typical picks after the soonest one.
+ELIGIBLE = 0.3
+#: A random draw weighs a candidate by exp(priority / (this many typical picks)).
+TEMPERATURE = 0.3
+#: A random draw's rack weight is uniform in plus or minus this many typical picks per
+#: rack length: positive puts the human's picks on the right first, the robot's on the left.
+SPATIAL = 2.0
+#: How many plans `sampled` makes at most.
+SAMPLES = 100
+#: Up to this many objects plans made in time order are worth their cost: it grows as
+#: n^2 (some 1 ms a plan at 40 objects, 80 ms at 300, where the decoder's four ways take 1
+#: and 27 ms), and above it a search would try too few assignments.
+MOST_OBJECTS = 100
+
+
+@dataclass(frozen=True)
+class Rule:
+    """How one plan chooses its next pick: ``together``, the candidates are both agents'
+    (else only the agent of the pick that could start soonest); ``spatial``, the rack
+    weight, in typical picks per rack length; ``random``, drawn, else the best taken."""
+
+    together: bool = True
+    spatial: float = 0.0
+    random: bool = False
+
+
+#: The rules of the first plans: no draw.
+GREEDY = (Rule(together=True), Rule(together=False))
+
+
+def worth_making(problem: Problem) -> bool:
+    """Whether to plan the kit's assignments in time order too: with a packing order, up
+    to `MOST_OBJECTS`."""
+    return bool(problem.precedence) and problem.n <= MOST_OBJECTS
+
+
+def work_after(problem: Problem) -> tuple[float, ...]:
+    """Each object's least work (shortest durations) that the packing order puts after it."""
+    shortest = [
+        min(
+            problem.human_duration[i] if problem.may_take(i, True) else math.inf,
+            problem.robot_duration[i] if problem.may_take(i, False) else math.inf,
+        )
+        for i in problem.objects
+    ]
+    after = [0.0] * problem.n
+    for i in sorted(problem.objects, key=problem.rank.__getitem__, reverse=True):
+        after[i] = max((after[j] + shortest[j] for j in problem.successors[i]), default=0.0)
+    return tuple(after)
+
+
+def generated(
+    problem: Problem,
+    human: frozenset[int],
+    rule: Rule,
+    rng: random.Random | None = None,
+    *,
+    after: tuple[float, ...] | None = None,
+    stop: float = math.inf,
+) -> Solution | None:
+    """The plan of the assignment (``human`` takes these, the robot the rest) that ``rule``
+    makes, or None if it overruns T_max, makes the human wait longer than constraint 7
+    allows or is not done by ``stop`` (a ``time.perf_counter`` time). ``rng`` is needed for
+    a random rule; ``after``: `work_after`, if known."""
+    after = work_after(problem) if after is None else after
+    durations = [
+        problem.human_duration[i] if i in human else problem.robot_duration[i]
+        for i in problem.objects
+    ]
+    typical = sum(durations) / max(problem.n, 1)
+    span = (max(problem.x) - min(problem.x)) or 1.0
+    weight = 0.0
+    if rule.random:
+        assert rng is not None, "a random rule needs a generator"
+        weight = rng.uniform(-rule.spatial, rule.spatial) * typical / span
+    priority = [
+        after[i] + durations[i] + weight * (problem.x[i] if i in human else -problem.x[i])
+        for i in problem.objects
+    ]
+    eligible, temperature = ELIGIBLE * typical, TEMPERATURE * typical
+    placed = Placement(problem)
+    waiting = [len(p) for p in problem.predecessors]
+    ready = {i for i in problem.objects if not waiting[i]}
+    while ready:
+        if time.perf_counter() >= stop:
+            return None
+        starts = {i: _earliest_start(problem, placed, i, i in human) for i in ready}
+        soonest = min(ready, key=lambda i: (starts[i], i not in human, i))
+        by_human = soonest in human
+        latest = starts[soonest] + eligible
+        candidates = sorted(
+            i for i in ready if starts[i] <= latest and (rule.together or (i in human) == by_human)
+        )
+        if rule.random:
+            assert rng is not None
+            top = max(priority[i] for i in candidates)
+            odds = [math.exp((priority[i] - top) / temperature) for i in candidates]
+            chosen = rng.choices(candidates, odds)[0]
+        else:
+            chosen = max(candidates, key=lambda i: (priority[i], -starts[i]))
+        if chosen in human:
+            placed.human(chosen)
+        else:
+            placed.robot(chosen)
+        ready.discard(chosen)
+        for j in problem.successors[chosen]:
+            waiting[j] -= 1
+            if not waiting[j]:
+                ready.add(j)
+    makespan = max(placed.ends.values(), default=0.0)
+    if makespan > problem.t_max + 1e-9:
+        return None
+    if placed.human_end > problem.continuity_bound(human) + 1e-9:
+        return None
+    return Solution(Status.FEASIBLE, human, tuple(placed.starts[i] for i in problem.objects))
+
+
+def _earliest_start(problem: Problem, placed: Placement, i: int, by_human: bool) -> float:
+    if by_human:
+        return placed.human_start_of(i)
+    return placed.robot_end_of(i) - problem.robot_duration[i]
+
+
+def sampled(
+    problem: Problem, human: frozenset[int], stop: float, samples: int = SAMPLES
+) -> Solution | None:
+    """The best plan of the assignment that the greedy rules and random draws make, by
+    ``stop`` (a ``time.perf_counter`` time) or ``samples`` plans; seeded, so that the same
+    number of plans gives the same answer."""
+    after = work_after(problem)
+    rng = random.Random(0)
+    best: Solution | None = None
+    value = math.inf
+    for k in range(samples):
+        if time.perf_counter() >= stop:
+            break
+        rule = GREEDY[k] if k < len(GREEDY) else Rule(k % 2 == 0, SPATIAL, random=True)
+        plan = generated(problem, human, rule, rng, after=after, stop=stop)
+        if plan is not None and (v := plan_objective(problem, plan)) < value:
+            best, value = plan, v
+    return best

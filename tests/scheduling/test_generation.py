@@ -1,0 +1,100 @@
+"""Plans made in time order are valid plans of their assignment (or refused), keep the
+packing order, and the best of many is no worse than the greedy rules' and repeatable."""
+
+from __future__ import annotations
+
+import math
+import random
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cokitting.model import Instance, KitObject, Status
+from cokitting.scheduling import build_problem, check
+from cokitting.scheduling.generate import FAMILIES, Family, family_instance
+from cokitting.scheduling.generation import (
+    GREEDY,
+    SPATIAL,
+    Rule,
+    generated,
+    sampled,
+    work_after,
+)
+from cokitting.scheduling.problem import Problem
+from cokitting.scheduling.solution import plan_objective, to_schedule
+
+
+def _assignment(problem: Problem, rng: random.Random, share: float) -> frozenset[int]:
+    return frozenset(
+        i
+        for i in problem.objects
+        if not problem.may_take(i, False) or (problem.may_take(i, True) and rng.random() < share)
+    )
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31),
+    n=st.integers(1, 16),
+    family=st.sampled_from([*FAMILIES, Family.PACKING, Family.PACKING]),
+    share=st.floats(0.0, 1.0),
+    rule=st.builds(Rule, st.booleans(), st.just(SPATIAL), st.booleans()),
+)
+def test_every_rule_makes_a_valid_plan_of_the_assignment_or_none(
+    seed: int, n: int, family: Family, share: float, rule: Rule
+) -> None:
+    instance = family_instance(family, random.Random(seed), n)
+    problem = build_problem(instance)
+    rng = random.Random(seed)
+    human = _assignment(problem, rng, share)
+    plan = generated(problem, human, rule, rng)
+    if plan is None:
+        return
+    assert plan.human == human and plan.status == Status.FEASIBLE
+    verdict = check(instance, to_schedule(problem, plan))
+    assert verdict.ok, (verdict.violations, instance.to_json())
+
+
+def test_the_work_after_a_pick_is_its_longest_chain_of_shortest_picks() -> None:
+    def obj(object_id: str, human: float, robot: float | None, *before: str) -> KitObject:
+        return KitObject(
+            id=object_id,
+            x=0.5,
+            human_duration=human,
+            robot_duration=robot,
+            strain=3,
+            robot_can_pick=robot is not None,
+            before=before,
+        )
+
+    objects = (
+        obj("A", 5.0, 9.0, "B", "C"),
+        obj("B", 4.0, 2.0, "D"),  # the robot's 2 s is its shortest
+        obj("C", 6.0, None),  # only the human may take it
+        obj("D", 3.0, 7.0),
+    )
+    problem = build_problem(Instance(objects=objects, alpha=0.5, box_change_time=5.0, first=True))
+    assert work_after(problem) == (6.0, 3.0, 0.0, 0.0)  # A: C (6) beats B then D (2 + 3)
+
+
+def test_the_best_of_many_plans_is_no_worse_than_the_greedy_ones_and_repeats() -> None:
+    instance = family_instance(Family.PACKING, random.Random(7), 24)
+    problem = build_problem(instance)
+    human = _assignment(problem, random.Random(7), 0.5)
+    best = sampled(problem, human, math.inf, samples=40)
+    assert best is not None and best == sampled(problem, human, math.inf, samples=40)
+    greedy = [generated(problem, human, rule) for rule in GREEDY]
+    assert all(
+        plan_objective(problem, best) <= plan_objective(problem, plan) + 1e-12
+        for plan in greedy
+        if plan is not None
+    )
+    assert check(instance, to_schedule(problem, best)).ok
+
+
+def test_plans_stop_when_their_time_is_up() -> None:
+    instance = family_instance(Family.PACKING, random.Random(3), 30)
+    problem = build_problem(instance)
+    human = _assignment(problem, random.Random(3), 0.5)
+    assert generated(problem, human, GREEDY[0], stop=0.0) is None  # a time long gone
+    assert sampled(problem, human, stop=0.0) is None
