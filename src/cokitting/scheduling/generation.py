@@ -3,8 +3,8 @@
 The decoder (`cokitting.scheduling.heuristic`) takes the human's picks in an order fixed
 beforehand, along the rack; a packing order serves it badly: the human reaches a pick
 that must wait for one of the robot's, idles, and the picks after it slip. On good
-assignments of 42 kits with a packing order its plans were 10-30 % worse than the best
-plan of the same assignment.
+assignments (CP-SAT's best in 5 s) of 42 kits with a packing order of 40 objects, its
+plans were 6.4 % worse than the best plan of the same assignment on average, up to 21 %.
 
 Here picks are placed one at a time, in time order (a schedule-generation scheme, as in
 project scheduling): each step finds the pick that could start soonest, takes as
@@ -12,9 +12,10 @@ candidates the picks that could start within `ELIGIBLE` of it (of both agents, o
 pick's agent only), and places the one with the most work still to follow it by the
 packing order, its own pick included. A `Rule` says which candidates, and a random draw
 weighs them by that work and by where they lie on the rack: the human working right of the
-robot, or left of it, is what the crossing rule makes matter. The best of a hundred draws
-was within 2 % of the best plan of the assignment on 34 of those 42 kits (1.1 % off on
-average), in about 0.1 s at 40 objects.
+robot, or left of it, is what the crossing rule makes matter. The best of a hundred plans
+was 1.2 % off the best plan of those assignments on average (31 of 42 within 2 %), and
+1.8 % on 26 kits not looked at while it was made (the decoder 5.9 %), in about 0.1 s at 40
+objects (benchmarks/scheduler.py shows what it buys in the solve).
 """
 
 from __future__ import annotations
