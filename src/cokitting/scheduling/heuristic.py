@@ -30,12 +30,6 @@ from cokitting.scheduling.placement import Placement
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, plan_objective
 
-#: From this many objects, with a packing order, the decoder also plans each assignment
-#: in time order: on smaller kits the exact search proves most in time, and the plans'
-#: cost only delays it (20-object kits of other seeds: 15 of 16 within 1 % at 0.5 s
-#: instead of 16).
-TIME_ORDER_FROM = 30
-
 
 @dataclass(frozen=True)
 class _Plan:
@@ -157,9 +151,7 @@ class _Decoder:
 
     def __init__(self, problem: Problem, in_time_order: bool = True) -> None:
         self.problem = problem
-        self.in_time_order = (
-            in_time_order and worth_making(problem) and problem.n >= TIME_ORDER_FROM
-        )
+        self.in_time_order = in_time_order and worth_making(problem)
         self.after = work_after(problem) if self.in_time_order else ()
         self.orders = [
             problem.topological(lambda j: (j in problem.I_h, problem.x[j])),
@@ -203,9 +195,8 @@ def heuristic_solution(
     in_time_order: bool = True,
 ) -> Solution:
     """A good feasible plan, found within about ``budget_seconds`` (the human-only plan,
-    ``baseline`` if given, at least, whatever the budget); ``in_time_order``: with a
-    packing order, from `TIME_ORDER_FROM` objects, assignments are planned in time order
-    too."""
+    ``baseline`` if given, at least, whatever the budget); ``in_time_order``: where
+    `worth_making` says so, assignments are planned in time order too."""
     deadline = time.perf_counter() + budget_seconds
     decoder = _Decoder(problem, in_time_order)
     baseline = human_only_solution(problem) if baseline is None else baseline

@@ -51,7 +51,7 @@ from cokitting.scheduling.cpsat.model import (
     canonical_picks,
 )
 from cokitting.scheduling.deadline import Deadline, OutOfTime
-from cokitting.scheduling.generation import sampled, worth_making
+from cokitting.scheduling.generation import planned, worth_making
 from cokitting.scheduling.heuristic import decoded, heuristic_solution
 from cokitting.scheduling.local_search import improved
 from cokitting.scheduling.problem import Problem
@@ -88,7 +88,7 @@ ROUND_NEIGHBOURHOOD_SHARE = 0.3
 SLACK = 0.02
 SLACK_SHARE = 0.6
 #: With a packing order, the most time (seconds) the plans of one master assignment made
-#: in time order may take (a hundred take about 0.1 s at 40 objects).
+#: in time order may take, with their polish (a hundred take about 0.1 s at 40 objects).
 SAMPLING_MOST = 0.15
 #: The heuristic's share of the time limit, and its most (it is done sooner on most kits:
 #: some 40 ms at 20 objects, 300 ms at 40); the local search's share.
@@ -166,6 +166,7 @@ class _Search:
     lower: float = 0.0
     polished: Solution | None = field(default=None, repr=False)  # a known local optimum
     decodings: dict[frozenset[int], Solution] = field(default_factory=dict, repr=False)
+    first_plans: dict[frozenset[int], Solution] = field(default_factory=dict, repr=False)
 
     def polish(self, share: float) -> None:
         """The local search from the best plan, for ``share`` of the time left; again only
@@ -189,6 +190,11 @@ class _Search:
     @property
     def proven(self) -> bool:
         return self.plan is not None and self.lower >= self.value
+
+    @property
+    def time_order(self) -> bool:
+        """Whether assignments are also planned in time order (`worth_making`)."""
+        return self.options.time_order_plans and worth_making(self.problem)
 
     @property
     def large_packing(self) -> bool:
@@ -322,27 +328,34 @@ class _Search:
         """The full model with the assignment fixed, started from the decoder's plan."""
         fixed = full.with_assignment(human)
         known = self.plan is not None and self.plan.human == human
-        plan = self.plan if known and self.plan is not None else self._decoded(human)
+        plan = self.plan if known and self.plan is not None else self._first_plan(human)
         start = to_schedule(self.problem, plan)
         full.add_hint(start, self.options.symmetry_breaking, fixed)
         return fixed
 
     def _decoded(self, human: frozenset[int]) -> Solution:
         """The decoder's plan of an assignment, made once, by the deadline (on a very large
-        kit it may not be done by then: the human-only plan stands in); with a packing
-        order, the best of it and of plans made in time order (`SAMPLING_MOST`), offered
-        as the best plan."""
+        kit it may not be done by then: the human-only plan stands in): the local search's
+        start, as it moves plans of the decoder's kind."""
         if human not in self.decodings:
-            plan = decoded(self.problem, human, self.deadline.end)
-            if self.options.time_order_plans and worth_making(self.problem):
-                made = sampled(self.problem, human, self.deadline.sooner(SAMPLING_MOST).end)
+            self.decodings[human] = decoded(self.problem, human, self.deadline.end)
+        return self.decodings[human]
+
+    def _first_plan(self, human: frozenset[int]) -> Solution:
+        """The best first plan of an assignment, the hint of its searches: the decoder's,
+        or with a packing order the best of the plans made in time order, polished
+        (`SAMPLING_MOST`), if better, which is offered as the best plan."""
+        if human not in self.first_plans:
+            plan = self._decoded(human)
+            if self.time_order:
+                made = planned(self.problem, human, self.deadline.sooner(SAMPLING_MOST).end)
                 if made is not None and plan_value(self.problem, made) < plan_value(
                     self.problem, plan
                 ):
                     plan = made
-                self.offer(plan)  # a plan of a near-best assignment, often better than any
-            self.decodings[human] = plan
-        return self.decodings[human]
+                    self.offer(plan)
+            self.first_plans[human] = plan
+        return self.first_plans[human]
 
     def _solve_fixed(
         self,
