@@ -1,6 +1,5 @@
 """Plans made in time order are valid plans of their assignment (or refused), keep the
-packing order, and the best of many is no worse than the greedy rules' and repeatable;
-their polish, which moves a plan as one list in time order, never makes a plan worse."""
+packing order, and the best of many is no worse than the greedy rules' and repeatable."""
 
 from __future__ import annotations
 
@@ -20,10 +19,8 @@ from cokitting.scheduling.generation import (
     generated,
     planned,
     sampled,
-    shifted,
     work_after,
 )
-from cokitting.scheduling.heuristic import decoded
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import plan_objective, to_schedule
 
@@ -103,31 +100,6 @@ def test_plans_stop_when_their_time_is_up() -> None:
     assert generated(problem, human, GREEDY[0], stop=0.0) is None  # a time long gone
     assert sampled(problem, human, stop=0.0) is None
     assert planned(problem, human, stop=0.0) is None
-
-
-@settings(max_examples=40, deadline=None)
-@given(
-    seed=st.integers(0, 2**31),
-    n=st.integers(1, 14),
-    family=st.sampled_from([*FAMILIES, Family.PACKING, Family.PACKING]),
-    share=st.floats(0.0, 1.0),
-    in_time_order=st.booleans(),
-)
-def test_the_polish_keeps_a_plan_valid_and_never_makes_it_worse(
-    seed: int, n: int, family: Family, share: float, in_time_order: bool
-) -> None:
-    """Placed in the order of its starts, any valid plan comes out no later anywhere: the
-    polish starts from where the plan is, whoever made it."""
-    instance = family_instance(family, random.Random(seed), n)
-    problem = build_problem(instance)
-    human = _assignment(problem, random.Random(seed), share)
-    plan = generated(problem, human, GREEDY[0]) if in_time_order else decoded(problem, human)
-    if plan is None:
-        return
-    polished = shifted(problem, plan, math.inf)
-    assert plan_objective(problem, polished) <= plan_objective(problem, plan) + 1e-9
-    verdict = check(instance, to_schedule(problem, polished))
-    assert verdict.ok, (verdict.violations, instance.to_json())
 
 
 def test_a_planned_assignment_is_the_polished_best_of_its_plans() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 
 from hypothesis import given, settings
@@ -11,7 +12,9 @@ from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.baseline import human_only_solution
 from cokitting.scheduling.deadline import Deadline
 from cokitting.scheduling.generate import FAMILIES, Family, family_instance
-from cokitting.scheduling.local_search import improved
+from cokitting.scheduling.generation import GREEDY, generated
+from cokitting.scheduling.heuristic import decoded
+from cokitting.scheduling.local_search import improved, shifted
 from cokitting.scheduling.solution import plan_objective, to_schedule
 
 
@@ -47,3 +50,33 @@ def test_no_time_no_change() -> None:
     start = human_only_solution(problem)
     same = improved(problem, start, Deadline.after(0)).plan
     assert plan_objective(problem, same) == plan_objective(problem, start)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31),
+    n=st.integers(1, 14),
+    family=st.sampled_from([*FAMILIES, Family.PACKING, Family.PACKING]),
+    share=st.floats(0.0, 1.0),
+    in_time_order=st.booleans(),
+)
+def test_a_plan_shifted_as_one_list_is_valid_and_no_worse(
+    seed: int, n: int, family: Family, share: float, in_time_order: bool
+) -> None:
+    """Placed in the order of its starts, any valid plan comes out no later anywhere: the
+    polish starts from where the plan is, whoever made it."""
+    instance = family_instance(family, random.Random(seed), n)
+    problem = build_problem(instance)
+    rng = random.Random(seed)
+    human = frozenset(
+        i
+        for i in problem.objects
+        if not problem.may_take(i, False) or (problem.may_take(i, True) and rng.random() < share)
+    )
+    plan = generated(problem, human, GREEDY[0]) if in_time_order else decoded(problem, human)
+    if plan is None:
+        return
+    polished = shifted(problem, plan, math.inf)
+    assert plan_objective(problem, polished) <= plan_objective(problem, plan) + 1e-9
+    verdict = check(instance, to_schedule(problem, polished))
+    assert verdict.ok, (verdict.violations, instance.to_json())

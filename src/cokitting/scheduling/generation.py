@@ -26,6 +26,7 @@ import time
 from dataclasses import dataclass
 
 from cokitting.model import Status
+from cokitting.scheduling.local_search import shifted
 from cokitting.scheduling.placement import Placement
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, plan_objective
@@ -38,10 +39,9 @@ TEMPERATURE = 0.3
 #: rack length: positive puts the human's picks on the right first, the robot's on the left.
 SPATIAL = 2.0
 #: How many plans `sampled` makes at most, and the share of `planned`'s time they may take
-#: (the rest polishes the best); how many places the polish moves a pick at most.
+#: (the rest polishes the best).
 SAMPLES = 100
 SAMPLING_SHARE = 0.6
-REACH = 8
 #: From this many objects up to that many, plans made in time order are worth their cost.
 #: Below, the exact search proves most kits in time and they only delay it (20-object
 #: `packing` kits: 17 of 20 proven at 0.5 s instead of 19). Above, their cost, which grows
@@ -185,59 +185,3 @@ def planned(problem: Problem, human: frozenset[int], stop: float) -> Solution | 
     now = time.perf_counter()
     best = sampled(problem, human, now + SAMPLING_SHARE * (stop - now))
     return None if best is None else shifted(problem, best, stop)
-
-
-def shifted(problem: Problem, plan: Solution, stop: float) -> Solution:
-    """``plan`` improved by single moves until none helps or ``stop`` passes: the plan is
-    one list of picks in time order, placed in that order, and a move takes a pick up to
-    `REACH` places up or down the list, or gives it to the other agent. Placed so, a plan
-    made in time order stays as it is (or moves earlier), where the local search's two
-    sequences (`cokitting.scheduling.local_search`) would place it otherwise."""
-    order = sorted(problem.objects, key=lambda i: (plan.starts[i], i))
-    human = frozenset(plan.human)
-    best = _in_list_order(problem, order, human)
-    if best is None:
-        return plan
-    value, starts = best
-    moves = [(k, d) for k in range(problem.n) for d in range(-REACH, REACH + 1)]
-    random.Random(0).shuffle(moves)
-    improved = True
-    while improved and time.perf_counter() < stop:
-        improved = False
-        for k, d in moves:
-            if time.perf_counter() >= stop:
-                break
-            moved, agents = list(order), human
-            if d == 0:  # to the other agent
-                if not problem.may_take(order[k], order[k] not in human):
-                    continue
-                agents = human ^ {order[k]}
-            elif 0 <= k + d < problem.n:
-                moved.insert(k + d, moved.pop(k))
-            else:
-                continue
-            found = _in_list_order(problem, moved, agents)
-            if found is not None and found[0] < value - 1e-12:
-                (value, starts), order, human, improved = found, moved, agents, True
-                break
-    return Solution(Status.FEASIBLE, human, starts)
-
-
-def _in_list_order(
-    problem: Problem, order: list[int], human: frozenset[int]
-) -> tuple[float, tuple[float, ...]] | None:
-    """The objective and starts of the picks placed in list order, or None if the list
-    breaks the packing order, T_max or constraint 7."""
-    placed = Placement(problem)
-    for i in order:
-        if any(a not in placed.ends for a in problem.predecessors[i]):
-            return None
-        if i in human:
-            placed.human(i)
-        else:
-            placed.robot(i)
-    makespan = max(placed.ends.values(), default=0.0)
-    if makespan > problem.t_max + 1e-9 or placed.human_end > problem.continuity_bound(human) + 1e-9:
-        return None
-    strain = sum(problem.strain[j] for j in human)
-    return problem.objective(makespan, strain), tuple(placed.starts[i] for i in problem.objects)

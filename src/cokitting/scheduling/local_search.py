@@ -7,6 +7,10 @@ pick at a time (to another place in its agent's sequence, to the other agent's, 
 swaps two picks between the agents) and keeps the first move that improves f, until no
 move does or the deadline passes. Moves are tried in a shuffled order from a fixed seed:
 the same input gives the same plan, when the search ends before the deadline.
+
+A plan made in time order (`cokitting.scheduling.generation`) has picks of the human
+that wait for the robot's, which the two sequences cannot say: `shifted` moves such a plan
+as one list of picks in time order instead.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import bisect
 import math
 import random
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
@@ -207,3 +212,59 @@ def improved(problem: Problem, plan: Solution, deadline: Deadline) -> Polished:
                 best, local_optimum = candidate, False
                 break
     return Polished(Solution(Status.FEASIBLE, frozenset(best.human), best.starts), local_optimum)
+
+
+def shifted(problem: Problem, plan: Solution, stop: float) -> Solution:
+    """``plan`` improved by single moves until none helps or ``stop`` passes: the plan is
+    one list of picks in time order, placed in that order, and a move takes a pick up to
+    `REACH` places up or down the list, or gives it to the other agent. Placed so, a plan
+    made in time order stays as it is (or moves earlier), where the local search's two
+    sequences (`improved`) would place it otherwise."""
+    order = sorted(problem.objects, key=lambda i: (plan.starts[i], i))
+    human = frozenset(plan.human)
+    best = _in_list_order(problem, order, human)
+    if best is None:
+        return plan
+    value, starts = best
+    moves = [(k, d) for k in range(problem.n) for d in range(-REACH, REACH + 1)]
+    random.Random(SEED).shuffle(moves)
+    improved = True
+    while improved and time.perf_counter() < stop:
+        improved = False
+        for k, d in moves:
+            if time.perf_counter() >= stop:
+                break
+            moved, agents = list(order), human
+            if d == 0:  # to the other agent
+                if not problem.may_take(order[k], order[k] not in human):
+                    continue
+                agents = human ^ {order[k]}
+            elif 0 <= k + d < problem.n:
+                moved.insert(k + d, moved.pop(k))
+            else:
+                continue
+            found = _in_list_order(problem, moved, agents)
+            if found is not None and found[0] < value - 1e-12:
+                (value, starts), order, human, improved = found, moved, agents, True
+                break
+    return Solution(Status.FEASIBLE, human, starts)
+
+
+def _in_list_order(
+    problem: Problem, order: list[int], human: frozenset[int]
+) -> tuple[float, tuple[float, ...]] | None:
+    """The objective and starts of the picks placed in list order, or None if the list
+    breaks the packing order, T_max or constraint 7."""
+    placed = Placement(problem)
+    for i in order:
+        if any(a not in placed.ends for a in problem.predecessors[i]):
+            return None
+        if i in human:
+            placed.human(i)
+        else:
+            placed.robot(i)
+    makespan = max(placed.ends.values(), default=0.0)
+    if makespan > problem.t_max + 1e-9 or placed.human_end > problem.continuity_bound(human) + 1e-9:
+        return None
+    strain = sum(problem.strain[j] for j in human)
+    return problem.objective(makespan, strain), tuple(placed.starts[i] for i in problem.objects)
