@@ -9,8 +9,8 @@ good plans. This heuristic supplies one in a few milliseconds:
   would cross. With a packing order it tries two ways: both agents placed in time order
   together (a robot pick that must come before a human pick is made when the human needs
   it, after the robot's other work that could end by then), and the human's picks first
-  with the robot picks they need; and it also makes the plan of the assignment in time
-  order (`cokitting.scheduling.generation`), often far better there;
+  with the robot picks they need; from 30 to 100 objects it also makes the greedy plan
+  of the assignment in time order (`cokitting.scheduling.generation`), often far better;
 * the search tries every "separating line" (the robot takes what lies right of a rack
   position), with the human going left to right or right to left, then improves the best
   by moving single objects between the agents.

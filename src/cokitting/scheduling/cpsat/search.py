@@ -325,7 +325,7 @@ class _Search:
         return bound
 
     def _fixed(self, full: FullModel, human: frozenset[int]) -> cp_model.CpModel:
-        """The full model with the assignment fixed, started from the decoder's plan."""
+        """The full model with the assignment fixed, started from its best plan so far."""
         fixed = full.with_assignment(human)
         known = self.plan is not None and self.plan.human == human
         plan = self.plan if known and self.plan is not None else self._first_plan(human)
