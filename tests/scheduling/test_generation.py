@@ -9,6 +9,7 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from assignments import random_assignment
 from cokitting.model import Instance, KitObject, Status
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.generate import FAMILIES, Family, family_instance
@@ -21,16 +22,7 @@ from cokitting.scheduling.generation import (
     sampled,
     work_after,
 )
-from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import plan_objective, to_schedule
-
-
-def _assignment(problem: Problem, rng: random.Random, share: float) -> frozenset[int]:
-    return frozenset(
-        i
-        for i in problem.objects
-        if not problem.may_take(i, False) or (problem.may_take(i, True) and rng.random() < share)
-    )
 
 
 @settings(max_examples=60, deadline=None)
@@ -47,7 +39,7 @@ def test_every_rule_makes_a_valid_plan_of_the_assignment_or_none(
     instance = family_instance(family, random.Random(seed), n)
     problem = build_problem(instance)
     rng = random.Random(seed)
-    human = _assignment(problem, rng, share)
+    human = random_assignment(problem, rng, share)
     plan = generated(problem, human, rule, rng)
     if plan is None:
         return
@@ -81,7 +73,7 @@ def test_the_work_after_a_pick_is_its_longest_chain_of_shortest_picks() -> None:
 def test_the_best_of_many_plans_is_no_worse_than_the_greedy_ones_and_repeats() -> None:
     instance = family_instance(Family.PACKING, random.Random(7), 24)
     problem = build_problem(instance)
-    human = _assignment(problem, random.Random(7), 0.5)
+    human = random_assignment(problem, random.Random(7), 0.5)
     best = sampled(problem, human, math.inf, samples=40)
     assert best is not None and best == sampled(problem, human, math.inf, samples=40)
     greedy = [generated(problem, human, rule) for rule in GREEDY]
@@ -96,7 +88,7 @@ def test_the_best_of_many_plans_is_no_worse_than_the_greedy_ones_and_repeats() -
 def test_plans_stop_when_their_time_is_up() -> None:
     instance = family_instance(Family.PACKING, random.Random(3), 30)
     problem = build_problem(instance)
-    human = _assignment(problem, random.Random(3), 0.5)
+    human = random_assignment(problem, random.Random(3), 0.5)
     assert generated(problem, human, GREEDY[0], stop=0.0) is None  # a time long gone
     assert sampled(problem, human, stop=0.0) is None
     assert planned(problem, human, stop=0.0) is None
@@ -105,7 +97,7 @@ def test_plans_stop_when_their_time_is_up() -> None:
 def test_a_planned_assignment_is_the_polished_best_of_its_plans() -> None:
     instance = family_instance(Family.PACKING, random.Random(11), 30)
     problem = build_problem(instance)
-    human = _assignment(problem, random.Random(11), 0.5)
+    human = random_assignment(problem, random.Random(11), 0.5)
     best = sampled(problem, human, math.inf)
     plan = planned(problem, human, math.inf)
     assert best is not None and plan is not None

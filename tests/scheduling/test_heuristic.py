@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from assignments import random_assignment
 from cokitting.model import Instance, KitObject, Status
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.baseline import human_only_solution
@@ -30,12 +31,7 @@ def test_every_assignment_decodes_to_a_valid_plan_or_none(
 ) -> None:
     instance = family_instance(family, random.Random(seed), n)
     problem = build_problem(instance)
-    rng = random.Random(seed)
-    human = frozenset(
-        i
-        for i in problem.objects
-        if not problem.may_take(i, False) or (problem.may_take(i, True) and rng.random() < share)
-    )
+    human = random_assignment(problem, random.Random(seed), share)
     robot = frozenset(problem.objects) - human
     for order in _Decoder(problem).orders:
         plan = decode(problem, [j for j in order if j in human], robot, together=together)

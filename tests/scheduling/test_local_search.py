@@ -8,6 +8,7 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from assignments import random_assignment
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.baseline import human_only_solution
 from cokitting.scheduling.deadline import Deadline
@@ -67,12 +68,7 @@ def test_a_plan_shifted_as_one_list_is_valid_and_no_worse(
     polish starts from where the plan is, whoever made it."""
     instance = family_instance(family, random.Random(seed), n)
     problem = build_problem(instance)
-    rng = random.Random(seed)
-    human = frozenset(
-        i
-        for i in problem.objects
-        if not problem.may_take(i, False) or (problem.may_take(i, True) and rng.random() < share)
-    )
+    human = random_assignment(problem, random.Random(seed), share)
     plan = generated(problem, human, GREEDY[0]) if in_time_order else decoded(problem, human)
     if plan is None:
         return

@@ -74,13 +74,7 @@ def worth_making(problem: Problem) -> bool:
 
 def work_after(problem: Problem) -> tuple[float, ...]:
     """Each object's least work (shortest durations) that the packing order puts after it."""
-    shortest = [
-        min(
-            problem.human_duration[i] if problem.may_take(i, True) else math.inf,
-            problem.robot_duration[i] if problem.may_take(i, False) else math.inf,
-        )
-        for i in problem.objects
-    ]
+    shortest = problem.shortest_duration
     after = [0.0] * problem.n
     for i in sorted(problem.objects, key=problem.rank.__getitem__, reverse=True):
         after[i] = max((after[j] + shortest[j] for j in problem.successors[i]), default=0.0)

@@ -131,6 +131,18 @@ class Problem:
     def pin(self, i: int) -> Agent | None:
         return self.pinned[i] if self.pinned else None
 
+    @cached_property
+    def shortest_duration(self) -> tuple[float, ...]:
+        """Each object's shorter duration of the agents that may take it: what bounds the
+        work along the packing order from below, whoever picks."""
+        return tuple(
+            min(
+                self.human_duration[i] if self.may_take(i, True) else math.inf,
+                self.robot_duration[i] if self.may_take(i, False) else math.inf,
+            )
+            for i in self.objects
+        )
+
     def may_take(self, i: int, human: bool) -> bool:
         """Whether the agent may take object ``i``: constraint 1 and the pins."""
         pin = self.pin(i)

@@ -25,7 +25,6 @@ chain of the order is a set of picks that may not overlap, with its own work bou
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -275,13 +274,7 @@ def order_chains(problem: Problem) -> list[list[int]]:
     (by the shorter of the two durations) that ends at it. Their picks never overlap."""
     if not problem.precedence:
         return []
-    shortest = [
-        min(
-            problem.human_duration[i] if problem.may_take(i, True) else math.inf,
-            problem.robot_duration[i] if problem.may_take(i, False) else math.inf,
-        )
-        for i in problem.objects
-    ]
+    shortest = problem.shortest_duration
     length = [0.0] * problem.n
     previous: list[int | None] = [None] * problem.n
     for i in sorted(problem.objects, key=problem.rank.__getitem__):
