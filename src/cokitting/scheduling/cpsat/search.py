@@ -10,9 +10,10 @@ full search.
    assignment and a lower bound; can the full model with that assignment fixed meet the
    bound? If so the plan is proven optimal at once. If not, the best plan of that
    near-best assignment is looked for (capped), the assignment is cut off and the master
-   asked again, its last bound as a floor, a few rounds. With a packing order each
-   assignment is first planned in time order (`cokitting.scheduling.generation`, the best
-   of up to a hundred plans), far closer to its best plan there than the decoder comes.
+   asked again, its last bound as a floor, a few rounds. From 30 to 100 objects with a
+   packing order each assignment is first planned in time order
+   (`cokitting.scheduling.generation`: the best of up to a hundred plans, polished), far
+   closer to its best plan there than the decoder comes.
    After the first round (most kits are proven by it) and after the rounds, the local
    search polishes the best plan. From 30 objects with a packing order each round first
    checks the bound with a search that places the picks in time order (it finds a plan
