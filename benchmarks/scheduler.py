@@ -475,8 +475,8 @@ def steps(counts: dict[int, int], references: References) -> None:
             {"slack_checks": True},
         ),
         (
-            "+ each assignment also planned in time order, the best of up to 100 plans (with "
-            "a packing order; in the heuristic from 30 objects; the default)",
+            "+ each assignment also planned in time order, the best of up to 100 plans "
+            "polished (from 30 to 100 objects, with a packing order; the default)",
             {"time_order_plans": True},
         ),
         ("+ 2 CP-SAT workers (its portfolio and LNS; not the default)", {"workers": 2}),
