@@ -9,10 +9,10 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assignments import random_assignment
+from assignments import AssignedKit, assigned_kits, random_assignment
 from cokitting.model import Instance, KitObject, Status
 from cokitting.scheduling import build_problem, check
-from cokitting.scheduling.generate import FAMILIES, Family, family_instance
+from cokitting.scheduling.generate import Family, family_instance
 from cokitting.scheduling.generation import (
     GREEDY,
     SPATIAL,
@@ -26,20 +26,12 @@ from cokitting.scheduling.solution import plan_objective, to_schedule
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    seed=st.integers(0, 2**31),
-    n=st.integers(1, 16),
-    family=st.sampled_from([*FAMILIES, Family.PACKING, Family.PACKING]),
-    share=st.floats(0.0, 1.0),
-    rule=st.builds(Rule, st.booleans(), st.just(SPATIAL), st.booleans()),
-)
+@given(kit=assigned_kits(), rule=st.builds(Rule, st.booleans(), st.just(SPATIAL), st.booleans()))
 def test_every_rule_makes_a_valid_plan_of_the_assignment_or_none(
-    seed: int, n: int, family: Family, share: float, rule: Rule
+    kit: AssignedKit, rule: Rule
 ) -> None:
-    instance = family_instance(family, random.Random(seed), n)
-    problem = build_problem(instance)
-    rng = random.Random(seed)
-    human = random_assignment(problem, rng, share)
+    instance, problem, human = kit
+    rng = random.Random(0)
     plan = generated(problem, human, rule, rng)
     if plan is None:
         return

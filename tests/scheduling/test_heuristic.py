@@ -3,35 +3,22 @@ order, places the two agents in time order together, and stops when its time is 
 
 from __future__ import annotations
 
-import random
-
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assignments import random_assignment
+from assignments import AssignedKit, assigned_kits
 from cokitting.model import Instance, KitObject, Status
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.baseline import human_only_solution
-from cokitting.scheduling.generate import FAMILIES, Family, family_instance
 from cokitting.scheduling.heuristic import _Decoder, decode, decoded
 from cokitting.scheduling.solution import Solution, to_schedule
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    seed=st.integers(0, 2**31),
-    n=st.integers(1, 16),
-    family=st.sampled_from([*FAMILIES, Family.PACKING, Family.PACKING]),
-    share=st.floats(0.0, 1.0),
-    together=st.booleans(),
-)
-def test_every_assignment_decodes_to_a_valid_plan_or_none(
-    seed: int, n: int, family: Family, share: float, together: bool
-) -> None:
-    instance = family_instance(family, random.Random(seed), n)
-    problem = build_problem(instance)
-    human = random_assignment(problem, random.Random(seed), share)
+@given(kit=assigned_kits(), together=st.booleans())
+def test_every_assignment_decodes_to_a_valid_plan_or_none(kit: AssignedKit, together: bool) -> None:
+    instance, problem, human = kit
     robot = frozenset(problem.objects) - human
     for order in _Decoder(problem).orders:
         plan = decode(problem, [j for j in order if j in human], robot, together=together)

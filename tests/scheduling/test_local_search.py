@@ -8,7 +8,7 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assignments import random_assignment
+from assignments import AssignedKit, assigned_kits
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.baseline import human_only_solution
 from cokitting.scheduling.deadline import Deadline
@@ -54,21 +54,13 @@ def test_no_time_no_change() -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    seed=st.integers(0, 2**31),
-    n=st.integers(1, 14),
-    family=st.sampled_from([*FAMILIES, Family.PACKING, Family.PACKING]),
-    share=st.floats(0.0, 1.0),
-    in_time_order=st.booleans(),
-)
+@given(kit=assigned_kits(most=14), in_time_order=st.booleans())
 def test_a_plan_shifted_as_one_list_is_valid_and_no_worse(
-    seed: int, n: int, family: Family, share: float, in_time_order: bool
+    kit: AssignedKit, in_time_order: bool
 ) -> None:
     """Placed in the order of its starts, any valid plan comes out no later anywhere: the
     polish starts from where the plan is, whoever made it."""
-    instance = family_instance(family, random.Random(seed), n)
-    problem = build_problem(instance)
-    human = random_assignment(problem, random.Random(seed), share)
+    instance, problem, human = kit
     plan = generated(problem, human, GREEDY[0]) if in_time_order else decoded(problem, human)
     if plan is None:
         return
