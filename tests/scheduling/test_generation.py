@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from assignments import AssignedKit, assigned_kits, random_assignment
-from cokitting.model import Instance, KitObject, Status
+from cokitting.model import Status
 from cokitting.scheduling import build_problem, check
 from cokitting.scheduling.generate import Family, family_instance
 from cokitting.scheduling.generation import (
@@ -20,7 +20,6 @@ from cokitting.scheduling.generation import (
     generated,
     planned,
     sampled,
-    work_after,
 )
 from cokitting.scheduling.solution import plan_objective, to_schedule
 
@@ -38,28 +37,6 @@ def test_every_rule_makes_a_valid_plan_of_the_assignment_or_none(
     assert plan.human == human and plan.status == Status.FEASIBLE
     verdict = check(instance, to_schedule(problem, plan))
     assert verdict.ok, (verdict.violations, instance.to_json())
-
-
-def test_the_work_after_a_pick_is_its_longest_chain_of_shortest_picks() -> None:
-    def obj(object_id: str, human: float, robot: float | None, *before: str) -> KitObject:
-        return KitObject(
-            id=object_id,
-            x=0.5,
-            human_duration=human,
-            robot_duration=robot,
-            strain=3,
-            robot_can_pick=robot is not None,
-            before=before,
-        )
-
-    objects = (
-        obj("A", 5.0, 9.0, "B", "C"),
-        obj("B", 4.0, 2.0, "D"),  # the robot's 2 s is its shortest
-        obj("C", 6.0, None),  # only the human may take it
-        obj("D", 3.0, 7.0),
-    )
-    problem = build_problem(Instance(objects=objects, alpha=0.5, box_change_time=5.0, first=True))
-    assert work_after(problem) == (6.0, 3.0, 0.0, 0.0)  # A: C (6) beats B then D (2 + 3)
 
 
 def test_the_best_of_many_plans_is_no_worse_than_the_greedy_ones_and_repeats() -> None:

@@ -69,3 +69,25 @@ def test_weights_order_plans_like_the_objective() -> None:
         plans, key=lambda ts: w.time * p.grid.ticks(ts[0]) + w.strain * w.strain_units(ts[1])
     )
     assert by_f == by_w
+
+
+def test_the_work_after_a_pick_is_its_longest_chain_of_shortest_picks() -> None:
+    def obj(object_id: str, human: float, robot: float | None, *before: str) -> KitObject:
+        return KitObject(
+            id=object_id,
+            x=0.5,
+            human_duration=human,
+            robot_duration=robot,
+            strain=3,
+            robot_can_pick=robot is not None,
+            before=before,
+        )
+
+    objects = (
+        obj("A", 5.0, 9.0, "B", "C"),
+        obj("B", 4.0, 2.0, "D"),  # the robot's 2 s is its shortest
+        obj("C", 6.0, None),  # only the human may take it
+        obj("D", 3.0, 7.0),
+    )
+    problem = build_problem(Instance(objects=objects, alpha=0.5, box_change_time=5.0, first=True))
+    assert problem.work_after == (6.0, 3.0, 0.0, 0.0)  # A: C (6) beats B then D (2 + 3)

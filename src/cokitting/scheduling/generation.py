@@ -72,29 +72,19 @@ def worth_making(problem: Problem) -> bool:
     return bool(problem.precedence) and FROM_OBJECTS <= problem.n <= MOST_OBJECTS
 
 
-def work_after(problem: Problem) -> tuple[float, ...]:
-    """Each object's least work (shortest durations) that the packing order puts after it."""
-    shortest = problem.shortest_duration
-    after = [0.0] * problem.n
-    for i in sorted(problem.objects, key=problem.rank.__getitem__, reverse=True):
-        after[i] = max((after[j] + shortest[j] for j in problem.successors[i]), default=0.0)
-    return tuple(after)
-
-
 def generated(
     problem: Problem,
     human: frozenset[int],
     rule: Rule,
     rng: random.Random | None = None,
     *,
-    after: tuple[float, ...] | None = None,
     stop: float = math.inf,
 ) -> Solution | None:
     """The plan of the assignment (``human`` takes these, the robot the rest) that ``rule``
     makes, or None if it overruns T_max, makes the human wait longer than constraint 7
     allows or is not done by ``stop`` (a ``time.perf_counter`` time). ``rng`` is needed for
-    a random rule; ``after``: `work_after`, if known."""
-    after = work_after(problem) if after is None else after
+    a random rule."""
+    after = problem.work_after
     durations = [
         problem.human_duration[i] if i in human else problem.robot_duration[i]
         for i in problem.objects
@@ -116,7 +106,9 @@ def generated(
     while ready:
         if time.perf_counter() >= stop:
             return None
-        starts = {i: _earliest_start(problem, placed, i, i in human) for i in ready}
+        starts = {
+            i: placed.human_start_of(i) if i in human else placed.robot_start_of(i) for i in ready
+        }
         soonest = min(ready, key=lambda i: (starts[i], i not in human, i))
         by_human = soonest in human
         latest = starts[soonest] + eligible
@@ -139,18 +131,8 @@ def generated(
             waiting[j] -= 1
             if not waiting[j]:
                 ready.add(j)
-    makespan = max(placed.ends.values(), default=0.0)
-    if makespan > problem.t_max + 1e-9:
-        return None
-    if placed.human_end > problem.continuity_bound(human) + 1e-9:
-        return None
-    return Solution(Status.FEASIBLE, human, tuple(placed.starts[i] for i in problem.objects))
-
-
-def _earliest_start(problem: Problem, placed: Placement, i: int, by_human: bool) -> float:
-    if by_human:
-        return placed.human_start_of(i)
-    return placed.robot_end_of(i) - problem.robot_duration[i]
+    finished = placed.finished(human)
+    return None if finished is None else Solution(Status.FEASIBLE, human, finished[1])
 
 
 def sampled(
@@ -159,7 +141,6 @@ def sampled(
     """The best plan of the assignment that the greedy rules and random draws make, by
     ``stop`` (a ``time.perf_counter`` time) or ``samples`` plans; seeded, so that the same
     number of plans gives the same answer."""
-    after = work_after(problem)
     rng = random.Random(0)
     best: Solution | None = None
     value = math.inf
@@ -167,7 +148,7 @@ def sampled(
         if time.perf_counter() >= stop:
             break
         rule = GREEDY[k] if k < len(GREEDY) else Rule(k % 2 == 0, SPATIAL, random=True)
-        plan = generated(problem, human, rule, rng, after=after, stop=stop)
+        plan = generated(problem, human, rule, rng, stop=stop)
         if plan is not None and (v := plan_objective(problem, plan)) < value:
             best, value = plan, v
     return best

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from cokitting.model import Status
 from cokitting.scheduling.baseline import human_only_solution
-from cokitting.scheduling.generation import GREEDY, generated, work_after, worth_making
+from cokitting.scheduling.generation import GREEDY, generated, worth_making
 from cokitting.scheduling.placement import Placement
 from cokitting.scheduling.problem import Problem
 from cokitting.scheduling.solution import Solution, plan_objective
@@ -66,15 +66,11 @@ def decode(
         queue.done(j)
     if not queue.advance(math.inf, stop):
         return None
-    makespan = max(placed.ends.values(), default=0.0)
-    if makespan > problem.t_max + 1e-9:
+    finished = placed.finished(human_order)
+    if finished is None:
         return None
-    human = frozenset(human_order)
-    if placed.human_end > problem.continuity_bound(human) + 1e-9:
-        return None
-    strain = sum(problem.strain[j] for j in human_order)
-    starts = tuple(placed.starts.get(i, 0.0) for i in problem.objects)
-    return _Plan(problem.objective(makespan, strain), human, starts)
+    objective, starts = finished
+    return _Plan(objective, frozenset(human_order), starts)
 
 
 class _RobotQueue:
@@ -152,7 +148,6 @@ class _Decoder:
     def __init__(self, problem: Problem, in_time_order: bool = True) -> None:
         self.problem = problem
         self.in_time_order = in_time_order and worth_making(problem)
-        self.after = work_after(problem) if self.in_time_order else ()
         self.orders = [
             problem.topological(lambda j: (j in problem.I_h, problem.x[j])),
             problem.topological(lambda j: (j in problem.I_h, -problem.x[j])),
@@ -172,7 +167,7 @@ class _Decoder:
         return min(feasible, key=lambda p: p.objective, default=None)
 
     def _in_time_order(self, human: frozenset[int], stop: float) -> _Plan | None:
-        plan = generated(self.problem, human, GREEDY[0], after=self.after, stop=stop)
+        plan = generated(self.problem, human, GREEDY[0], stop=stop)
         if plan is None:
             return None
         return _Plan(plan_objective(self.problem, plan), plan.human, plan.starts)

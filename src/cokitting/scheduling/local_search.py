@@ -89,14 +89,11 @@ class _Sequencer:
         while next_robot < len(robot):
             if not robot_pick():
                 return None
-        makespan = max(placed.ends.values(), default=0.0)
-        if makespan > p.t_max + 1e-9:
+        finished = placed.finished(human)
+        if finished is None:
             return None
-        if placed.human_end > p.continuity_bound(frozenset(human)) + 1e-9:
-            return None
-        strain = sum(p.strain[j] for j in human)
-        starts = tuple(placed.starts[i] for i in p.objects)
-        return _Sequences(human, robot, p.objective(makespan, strain), starts)
+        objective, starts = finished
+        return _Sequences(human, robot, objective, starts)
 
 
 class _Moves:
@@ -263,8 +260,4 @@ def _in_list_order(
             placed.human(i)
         else:
             placed.robot(i)
-    makespan = max(placed.ends.values(), default=0.0)
-    if makespan > problem.t_max + 1e-9 or placed.human_end > problem.continuity_bound(human) + 1e-9:
-        return None
-    strain = sum(problem.strain[j] for j in human)
-    return problem.objective(makespan, strain), tuple(placed.starts[i] for i in problem.objects)
+    return placed.finished(human)

@@ -5,6 +5,7 @@ plans made in time order and the local search build their plans with."""
 from __future__ import annotations
 
 import bisect
+from collections.abc import Collection
 
 from cokitting.scheduling.problem import Problem
 
@@ -64,6 +65,10 @@ class Placement:
         self._put(j, self.human_start_of(j), self.problem.human_duration[j], self.human_busy)
         self.human_end = self.ends[j]
 
+    def robot_start_of(self, i: int) -> float:
+        """When the robot would start the pick of ``i`` if it made it next."""
+        return self.robot_end_of(i) - self.problem.robot_duration[i]
+
     def robot_end_of(self, i: int) -> float:
         """When the robot would end the pick of ``i`` if it made it next."""
         p = self.problem
@@ -72,9 +77,21 @@ class Placement:
         return start + p.robot_duration[i]
 
     def robot(self, i: int) -> None:
-        length = self.problem.robot_duration[i]
-        self._put(i, self.robot_end_of(i) - length, length, self.robot_busy)
+        self._put(i, self.robot_start_of(i), self.problem.robot_duration[i], self.robot_busy)
         self.robot_end = self.ends[i]
+
+    def finished(self, human: Collection[int]) -> tuple[float, tuple[float, ...]] | None:
+        """The plan placed, ``human`` being the human's picks: its objective f and each
+        object's start, or None if it overruns T_max or makes the human wait longer than
+        constraint 7 allows."""
+        p = self.problem
+        makespan = max(self.ends.values(), default=0.0)
+        if makespan > p.t_max + 1e-9:
+            return None
+        if self.human_end > p.continuity_bound(frozenset(human)) + 1e-9:
+            return None
+        strain = sum(p.strain[j] for j in human)
+        return p.objective(makespan, strain), tuple(self.starts.get(i, 0.0) for i in p.objects)
 
     def _put(self, i: int, start: float, length: float, busy: _Busy) -> None:
         self.starts[i], self.ends[i] = start, start + length

@@ -143,6 +143,17 @@ class Problem:
             for i in self.objects
         )
 
+    @cached_property
+    def work_after(self) -> tuple[float, ...]:
+        """Each object's least work (shortest durations) that the packing order puts after
+        it: the priority of a plan made in time order."""
+        after = [0.0] * self.n
+        for i in sorted(self.objects, key=self.rank.__getitem__, reverse=True):
+            after[i] = max(
+                (after[j] + self.shortest_duration[j] for j in self.successors[i]), default=0.0
+            )
+        return tuple(after)
+
     def may_take(self, i: int, human: bool) -> bool:
         """Whether the agent may take object ``i``: constraint 1 and the pins."""
         pin = self.pin(i)
